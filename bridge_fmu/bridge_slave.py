@@ -2,7 +2,10 @@
 
 A thin map between FMI variables and the models: ``bridge_fmu.slab.SlabTrackBridge``
 (``track = "slab"``, the default) or ``bridge_fmu.girder.GirderBridge`` (``track = "none"``);
-all physics is there. Variable layout (value references, N = wheel slots, S = span slots):
+all physics is there. The contract's names (variables, parameters and their model fields) are
+defined once in ``bridge_fmu.interface``; the parameters resolve through ``SlabParams.resolve`` /
+``GirderParams.resolve``, as in the master. Variable layout (value references, N = wheel
+slots, S = span slots):
   Real parameters | input blocks of N (x, Fy, Fz) | output blocks of N (rail_y, rail_z,
   rail_vy, rail_vz) | span blocks of S (mid_y, mid_z, mid_ay, mid_az, then the added monitors
   pier_top_x, pier_top_y, rail_mid_z, rail_mid_az, slab_mid_z, slab_mid_az) | Integers, Strings.
@@ -25,7 +28,6 @@ the wheels, monitors) is TOTAL motion; the ground must be at rest during initial
 """
 from __future__ import annotations
 
-import dataclasses
 import sys
 import tomllib
 from pathlib import Path
@@ -38,39 +40,13 @@ import numpy as np  # noqa: E402
 from pythonfmu import Fmi2Causality  # noqa: E402
 
 from bridge_fmu.girder import GirderBridge, GirderParams  # noqa: E402
-from bridge_fmu.slab import SUPPORT_MODES, SlabParams, SlabTrackBridge  # noqa: E402
-from bridge_fmu.slab import _table_fields as slab_table_fields  # noqa: E402
+from bridge_fmu.interface import (DEFAULT_SLOTS, DEFAULT_SPAN_SLOTS,  # noqa: E402
+                                  EXTRA_SPAN_OUTPUTS, INTEGER_PARAMS, OTHER_PARAM_ORDER,
+                                  REAL_PARAMS, SPAN, SPAN_OUTPUTS, STRING_PARAMS, SUPPORT,
+                                  SUPPORT_INPUTS, SUPPORT_MODES, SUPPORT_UNITS, TRACK_OUTPUTS,
+                                  TRACKS, WHEEL, WHEEL_INPUTS, WHEEL_OUTPUTS, block_format)
+from bridge_fmu.slab import SlabParams, SlabTrackBridge  # noqa: E402
 from vehicle_fmu.fmi_base import INTERFACE_VERSION, VectorSlave, read_build_info  # noqa: E402
-
-DEFAULT_SLOTS = 128
-DEFAULT_SPAN_SLOTS = 10
-# FMU Real parameter -> GirderParams field, default (paper Table 5 / §3 unless noted)
-REAL_PARAMS = {
-    "span_length": ("span_length", 32.5, "span length (m)"),
-    "pier_height": (None, 14.0, "pier height (m), track='slab'; 0 = rigid supports; bare "
-                    "girders (track='none') always sit on rigid supports"),
-    "bridge_start": ("bridge_start", 200.2, "x of the first abutment (m); default = the "
-                     "slab model's default approach length"),
-    "girder_E": ("E", 3.45e10, "girder Young's modulus (Pa)"),
-    "girder_A": ("A", 8.705, "girder cross-section area (m2)"),
-    "girder_Iy": ("Iy", 10.811, "girder vertical-bending second moment (m4)"),
-    "girder_Iz": ("Iz", 80.945, "girder lateral-bending second moment (m4)"),
-    "girder_rho": ("rho", 2650.0, "girder density (kg/m3)"),
-    "damping_ratio": ("damping_ratio", 0.03, "Rayleigh damping ratio"),
-}
-OUTPUTS = ("rail_y", "rail_z", "rail_vy", "rail_vz")
-MONITORS = ("mid_y", "mid_z", "mid_ay", "mid_az")
-EXTRA_MONITORS = ("pier_top_x", "pier_top_y", "rail_mid_z", "rail_mid_az", "slab_mid_z",
-                  "slab_mid_az")
-TRACKS = ("slab", "none")
-SUPPORT_INPUTS = ("ug_y", "ug_z", "vg_y", "vg_z", "ag_y", "ag_z")   # extension, per support
-
-
-def _slab_keys(cfg: dict) -> set[str]:
-    """SlabParams field names set by a config document (unknown keys are reported later)."""
-    tables = slab_table_fields()
-    return {tables[t][k] for t, sub in cfg.items() if isinstance(sub, dict) and t in tables
-            for k in sub if k in tables[t]}
 
 
 class TtbiBridge(VectorSlave):
@@ -82,75 +58,78 @@ class TtbiBridge(VectorSlave):
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         info = read_build_info(self.resources)
-        n = self.n_slots = int(info.get("wheel_slots", DEFAULT_SLOTS))
-        s = self.n_span_slots = int(info.get("span_slots", DEFAULT_SPAN_SLOTS))
+        self.n_slots = int(info.get("wheel_slots", DEFAULT_SLOTS))
+        self.n_span_slots = int(info.get("span_slots", DEFAULT_SPAN_SLOTS))
+        self._declare_variables()
+
+    def _declare_variables(self):
+        """Every variable of the contract (``bridge_fmu.interface``), in value-reference
+        order: Real parameters, wheel inputs and outputs, span outputs, the modelled track,
+        support inputs, then the Integer and String parameters."""
+        n, s = self.n_slots, self.n_span_slots
         P = Fmi2Causality.parameter
-        self._p = {}
-        for name, (_field, default, desc) in REAL_PARAMS.items():
-            self._p[name] = self._declare_real(name, P, default, description=desc)
+        self._p = {name: self._declare_real(name, P, rp.default, description=rp.description)
+                   for name, rp in REAL_PARAMS.items()}
         self._param_slice = slice(0, len(REAL_PARAMS))
-        self._in = {name: self._declare_block(f"wheel[{{}}].{name}", n, Fmi2Causality.input)
-                    for name in ("x", "Fy", "Fz")}
-        self._out = {name: self._declare_block(f"wheel[{{}}].{name}", n, Fmi2Causality.output)
-                     for name in OUTPUTS}
-        self._mon = {name: self._declare_block(f"span[{{}}].{name}", s, Fmi2Causality.output)
-                     for name in MONITORS + EXTRA_MONITORS}
+        self._in = {name: self._declare_block(block_format(WHEEL, name), n, Fmi2Causality.input)
+                    for name in WHEEL_INPUTS}
+        self._out = {name: self._declare_block(block_format(WHEEL, name), n,
+                                               Fmi2Causality.output) for name in WHEEL_OUTPUTS}
+        self._mon = {name: self._declare_block(block_format(SPAN, name), s, Fmi2Causality.output)
+                     for name in SPAN_OUTPUTS + EXTRA_SPAN_OUTPUTS}
         # extension: the modelled track; beyond it a wheel meets a rigid, undeflected rail
         # (±inf for bare girders, whose supports do not move)
-        self._i_track = self._declare_real("track_x_start", Fmi2Causality.output, 0.0,
-                                           description="start of the modelled track (m)")
-        self._declare_real("track_x_end", Fmi2Causality.output, 0.0,
-                           description="end of the modelled track (m)")
+        track = [self._declare_real(name, Fmi2Causality.output, 0.0, description=desc)
+                 for name, desc in TRACK_OUTPUTS.items()]
+        self._i_track = track[0]
         # extension: seismic support motion (support_motion != "none")
         self.n_support_slots = s + 1
-        units = {"u": "m", "v": "m/s", "a": "m/s2"}
-        sup = [self._declare_block(f"support[{{}}].{name}", s + 1, Fmi2Causality.input,
-                                   description=f"ground {name[1]} motion ({units[name[0]]}) of "
-                                   "support line i (1 = first abutment)")
+        sup = [self._declare_block(block_format(SUPPORT, name), s + 1, Fmi2Causality.input,
+                                   description=f"ground {name[1]} motion "
+                                   f"({SUPPORT_UNITS[name[0]]}) of support line i (1 = first "
+                                   "abutment)")
                for name in SUPPORT_INPUTS]
         self._support_slice = slice(sup[0].start, sup[-1].stop)
         self._finish_reals()
-        self._param_string("interface_version", INTERFACE_VERSION)
-        self._param_integer("n_spans", 5, "number of simply supported spans")
-        self._param_string("track", "slab", "slab (rails + slab track + piers) or none "
-                           "(bare girders on rigid supports)")
-        self._param_string("config", "", "TOML file of further bridge parameters")
-        self._param_string("support_motion", "none", "seismic support motion: none, uniform "
-                           "(support[1] drives all) or multiple (extension)")
+        for name in OTHER_PARAM_ORDER:
+            if name in INTEGER_PARAMS:
+                self._param_integer(name, *INTEGER_PARAMS[name])
+            else:
+                default, desc = STRING_PARAMS[name]
+                self._param_string(name, INTERFACE_VERSION if default is None else default, desc)
+
+    def model_parameters(self) -> dict:
+        """The current parameters {contract name: value} that enter the model: the Real
+        parameters (float) and n_spans (int)."""
+        out = {name: float(self._real[i]) for name, i in self._p.items()}
+        out["n_spans"] = self._i_n_spans
+        return out
+
+    def _read_config(self) -> tuple[dict, Path | None]:
+        """(parsed config TOML, its path) of the ``config`` parameter; ({}, None) for ""."""
+        if not self._s_config:
+            return {}, None
+        path = Path(self._s_config)
+        try:
+            return tomllib.loads(path.read_text()), path
+        except (OSError, tomllib.TOMLDecodeError) as exc:
+            raise ValueError(f"bridge config {path}: {exc}") from None
 
     def _build(self):
         track = self._s_track
         if track not in TRACKS:
             raise ValueError(f"track={track!r}: expected one of {list(TRACKS)}")
-        fields = {f: float(self._real[self._p[name]]) for name, (f, _d, _t) in REAL_PARAMS.items()
-                  if f is not None}
-        fields["n_spans"] = self._i_n_spans
         if self._i_n_spans > self.n_span_slots:
             raise ValueError(f"n_spans={self._i_n_spans} exceeds the {self.n_span_slots} span "
                              "slots of this FMU (ttbi build-fmus --span-slots)")
-        cfg, path = {}, None
-        if self._s_config:
-            path = Path(self._s_config)
-            try:
-                cfg = tomllib.loads(path.read_text())
-            except (OSError, tomllib.TOMLDecodeError) as exc:
-                raise ValueError(f"bridge config {path}: {exc}") from None
+        cfg, path = self._read_config()
+        # defaults < FMU parameters < config file, key by key (the master resolves alike)
+        source = f"bridge config {path}"
         if track == "none":
-            known = {f.name for f in dataclasses.fields(GirderParams)}
-            table = cfg.get("girder", {})
-            unknown = sorted(set(cfg) - {"girder"}) + sorted(set(table) - known)
-            if unknown:
-                raise ValueError(f"bridge config {path}: unknown keys {unknown}; "
-                                 f"[girder] accepts {sorted(known)}")
-            fields.update(table)
-            self.model = GirderBridge(GirderParams(**fields), self.n_slots)
+            params = GirderParams.resolve(self.model_parameters(), cfg, source)
+            self.model = GirderBridge(params, self.n_slots)
         else:
-            fields["pier_height"] = float(self._real[self._p["pier_height"]])
-            # defaults < FMU parameters < config file, key by key (as for track = "none")
-            set_by_cfg = _slab_keys(cfg)
-            params = SlabParams.from_toml(cfg, source=f"bridge config {path}",
-                                          **{k: v for k, v in fields.items()
-                                             if k not in set_by_cfg})
+            params = SlabParams.resolve(self.model_parameters(), cfg, source)
             self.model = SlabTrackBridge(params, self.n_slots)
         mode = self._s_support_motion
         if mode not in SUPPORT_MODES:

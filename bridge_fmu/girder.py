@@ -9,6 +9,10 @@ Conventions (DESIGN.md §2–3): global x along the track, y lateral (+left), z 
 wheel at y = −b0. Forces are BY the wheel ON the rail (static Fz < 0), N. Displacements are measured
 from the self-weight equilibrium of the unloaded girder.
 
+Built in named steps (``GirderBridge.__init__``): nodes → elements and assembly → constraints →
+Rayleigh damping → factorisation (Newmark) → wheel-mapping and monitor tables. Parameters from
+the FMU / a scenario and a config file: ``GirderParams.resolve``.
+
 Call order: ``GirderBridge(params, n_slots)`` → ``static_solve(x, Fy, Fz)`` (or ``reset`` /
 ``set_state``) → ``prepare(h)`` → repeatedly ``step(h, x, Fy, Fz)`` then ``rail_response(x)`` and
 ``monitors()``. ``get_state``/``set_state`` save and restore the complete dynamic state.
@@ -18,6 +22,7 @@ Only numpy/scipy and the stdlib (shipped inside the FMU).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -28,6 +33,7 @@ import scipy.sparse.linalg
 
 from bridge_fmu.beam import (LATERAL, VERTICAL, VERTICAL_SIGN, beam_consistent_mass,
                              beam_stiffness)
+from bridge_fmu.interface import GIRDER_FIELDS, PARAMETERS
 from bridge_fmu.newmark import NewmarkAverageAcceleration, WheelStateMixin
 
 DOF_PER_NODE = 6
@@ -72,6 +78,36 @@ class GirderParams:
     # static deflection (nodally exact) and the Frýba crossing (0.27 % at 2) pass from 2 on.
     elements_per_span: int = 6
     wheel_half_gauge: float = 0.748   # m, b0 of Table 4: lateral offset of each wheel from the axis
+
+    @classmethod
+    def resolve(cls, parameters: dict, config: dict | None = None,
+                source: str = "") -> "GirderParams":
+        """The bare-girder parameters of a bridge (``track = "none"``): the defaults of this
+        class < the FMU / scenario ``parameters`` < the ``[girder]`` table of the bridge
+        ``config`` (GirderParams field names), key by key.
+
+        parameters: {contract name: value} as set on the bridge FMU (``interface.PARAMETERS``,
+        any subset; as ``SlabParams.resolve``); pier_height and the String parameters are
+        accepted and ignored (bare girders sit on rigid supports). config: the parsed TOML
+        document of the bridge config file; source: where it came from, for the messages.
+        Unknown parameter names raise ``GirderParamsError``, other tables or unknown keys a
+        ``ValueError``; the values are validated when a model is built (``problems``).
+        """
+        where = source or "config"
+        unknown = sorted(set(parameters) - set(PARAMETERS))
+        if unknown:
+            raise GirderParamsError([f"{where}: unknown bridge parameter {name!r}; expected "
+                                     f"one of {list(PARAMETERS)}" for name in unknown])
+        fields = {GIRDER_FIELDS[name]: val for name, val in parameters.items()
+                  if name in GIRDER_FIELDS}
+        cfg = config or {}
+        known = {f.name for f in dataclasses.fields(cls)}
+        table = cfg.get("girder", {})
+        unknown = sorted(set(cfg) - {"girder"}) + sorted(set(table) - known)
+        if unknown:
+            raise ValueError(f"{where}: unknown keys {unknown}; [girder] accepts {sorted(known)}")
+        fields.update(table)
+        return cls(**fields)
 
     @property
     def G(self) -> float:
@@ -148,28 +184,38 @@ class GirderBridge(WheelStateMixin):
     _row_sum = _ROW_SUM   # (4, gather rows) -> ry, rz, rvy, rvz
 
     def __init__(self, params: GirderParams, n_slots: int):
-        probs = params.problems()
-        if isinstance(n_slots, bool) or not isinstance(n_slots, (int, np.integer)) or n_slots < 1:
-            probs.append(f"n_slots: expected an integer >= 1, got {n_slots!r}")
-        if probs:
-            raise GirderParamsError(probs)
-        p = self.params = params
+        _check(params, n_slots)
+        self.params = params
         self.n_slots = int(n_slots)
+        self._nodes()                                   # 1 nodes
+        K_full, M_full = self._assemble()               # 2 elements → assemble
+        self._constrain(K_full, M_full)                 # 3 constrain
+        self._damp()                                    # 4 damp
+        self._factorise()                               # 5 factorise
+        self._wheel_tables()                            # 6 wheel mapping and monitors
+
+    # ------------------------------------------------------------ construction steps
+    def _nodes(self) -> None:
+        """Step 1: ``node_x`` (n_spans (ne + 1),) node coordinates (m), span-major;
+        ``element_length`` (m); ``_left`` (n_spans ne,) left node of each element."""
+        p = self.params
         ne = p.elements_per_span
         self.element_length = le = p.span_length / ne
         self.nodes_per_span = ne + 1
-        n_nodes = p.n_spans * (ne + 1)
-        ndof = n_nodes * DOF_PER_NODE
-
-        # Node coordinates (m), span-major.
+        self._n_nodes = p.n_spans * (ne + 1)
         self.node_x = (p.bridge_start
                        + np.repeat(np.arange(p.n_spans) * p.span_length, ne + 1)
                        + np.tile(np.arange(ne + 1) * le, p.n_spans))
+        self._left = (np.arange(p.n_spans)[:, None] * (ne + 1) + np.arange(ne)[None, :]).ravel()
+        self._n_el = self._left.size
 
-        # ---- assembly (uniform mesh: one element matrix for all elements)
+    def _assemble(self):
+        """Step 2: full K_full, M_full (6 n_nodes, 6 n_nodes) CSR (N/m, kg); uniform mesh: one
+        element matrix for all elements."""
+        p, le, left = self.params, self.element_length, self._left
+        ndof = self._n_nodes * DOF_PER_NODE
         Ke = beam_stiffness(p.E, p.G, p.A, p.Iy, p.Iz, p.J, le)
         Me = beam_consistent_mass(p.rho, p.A, p.Iy, p.Iz, le)
-        left = (np.arange(p.n_spans)[:, None] * (ne + 1) + np.arange(ne)[None, :]).ravel()
         edofs = left[:, None] * DOF_PER_NODE + np.arange(12)[None, :]          # (n_el, 12)
         rows = np.repeat(edofs, 12, axis=1).ravel()
         cols = np.tile(edofs, (1, 12)).ravel()
@@ -178,8 +224,14 @@ class GirderBridge(WheelStateMixin):
                                          shape=(ndof, ndof)).tocsr()
         M_full = scipy.sparse.coo_matrix((np.tile(Me.ravel(), n_el), (rows, cols)),
                                          shape=(ndof, ndof)).tocsr()
+        return K_full, M_full
 
-        # ---- constraints
+    def _constrain(self, K_full, M_full) -> None:
+        """Step 3: fork bearings uy = uz = θx = 0 at both span ends, ux = 0 at the left end;
+        the reduced K, M (n, n) CSR and the full → reduced map ``_red``."""
+        p = self.params
+        ne = p.elements_per_span
+        ndof = self._n_nodes * DOF_PER_NODE
         fixed = np.zeros(ndof, dtype=bool)
         first = np.arange(p.n_spans) * (ne + 1)
         last = first + ne
@@ -196,36 +248,45 @@ class GirderBridge(WheelStateMixin):
         self.K = K_full[self.free_dofs][:, self.free_dofs].tocsr()
         self.M = M_full[self.free_dofs][:, self.free_dofs].tocsr()
 
-        # ---- Rayleigh damping from one span of this model
+    def _damp(self) -> None:
+        """Step 4: Rayleigh C = α M + β K (N s/m; None without damping) fitted to
+        ``damping_ratio`` at the first vertical and lateral bending frequency of one span."""
         self.rayleigh_frequencies = self.first_bending_frequencies()     # Hz (vertical, lateral)
         w1, w2 = (2.0 * np.pi * f for f in self.rayleigh_frequencies)
-        z = p.damping_ratio
+        z = self.params.damping_ratio
         if w1 == w2:
             alpha, beta = z * w1, z / w1
         else:
             alpha, beta = 2.0 * z * w1 * w2 / (w1 + w2), 2.0 * z / (w1 + w2)
         self.rayleigh_coefficients = (alpha, beta)                         # (1/s, s)
         self.C = (alpha * self.M + beta * self.K).tocsr() if z > 0.0 else None
-        # State [u; v] lives in one (2, n + 1) buffer whose last column is a dummy zero (the
-        # value of every constrained DOF), so rail_response is one gather with no masking.
+
+    def _factorise(self) -> None:
+        """Step 5: the Newmark integrator (effective matrix factorised per step size in
+        ``prepare``). State [u; v] lives in one (2, n + 1) buffer whose last column is a dummy
+        zero (the value of every constrained DOF), so rail_response is one gather with no
+        masking."""
         self._integrator = NewmarkAverageAcceleration(
             self.M, self.K, self.C, permc_spec="NATURAL",          # DOFs numbered along the band
             pad=1)
         self._uv_flat = self._integrator.state_buffer[:2].reshape(-1)   # a view
         self._K_solve = None
 
-        # ---- wheels and monitors
+    def _wheel_tables(self) -> None:
+        """Step 6: wheel mapping tables and mid-span monitor indices. ``_elem_dofs`` (20,
+        n_el + 1): reduced indices of the 10 DOFs a wheel on global element e couples to (u
+        rows, then v rows); column n_el (off the bridge) is all dummy. Work arrays
+        (…, n_slots)."""
+        p, n, ns = self.params, self.n_dof, self.n_slots
+        ne, le = p.elements_per_span, self.element_length
         b0 = p.wheel_half_gauge
-        self.wheel_y = np.where(np.arange(self.n_slots) % 2 == 0, b0, -b0)
-        mid = first + ne // 2
+        self.wheel_y = np.where(np.arange(ns) % 2 == 0, b0, -b0)
+        mid = np.arange(p.n_spans) * (ne + 1) + ne // 2
         self._mid_y = self._red[mid * DOF_PER_NODE + UY]
         self._mid_z = self._red[mid * DOF_PER_NODE + UZ]
-        self._x_cached = np.full(self.n_slots, np.nan)
-        # Wheel mapping tables. _elem_dofs[:, e] = reduced indices of the 10 DOFs a wheel on
-        # global element e couples to; column n_el (off the bridge) is all dummy.
-        self._n_el = n_el
+        self._x_cached = np.full(ns, np.nan)
         self._g_scale = ne / p.span_length
-        left_dof = (left * DOF_PER_NODE)[None, :] + _WHEEL_OFFSETS[:, None]
+        left_dof = (self._left * DOF_PER_NODE)[None, :] + _WHEEL_OFFSETS[:, None]
         elem_dofs = np.concatenate(
             [self._red[left_dof], np.full((10, 1), n, dtype=np.intp)], axis=1)
         # Rows 0–9 index u, rows 10–19 the same DOFs of v in the flattened [u; v] buffer.
@@ -239,15 +300,15 @@ class GirderBridge(WheelStateMixin):
                          [0.0, 0.0, -le, le]])
         coef = np.vstack([herm, VERTICAL_SIGN[:, None] * herm, np.zeros((2, 4))])
         self._shape_coef = np.vstack([coef, coef])                  # for u and for v
-        self._V = np.ones((4, self.n_slots))
-        self._g = np.zeros(self.n_slots)
-        self._idx2 = np.full((20, self.n_slots), n, dtype=np.intp)      # all dummy until located
+        self._V = np.ones((4, ns))
+        self._g = np.zeros(ns)
+        self._idx2 = np.full((20, ns), n, dtype=np.intp)      # all dummy until located
         self._idx2[10:] = 2 * n + 1
-        self._W2 = np.zeros((20, self.n_slots))
-        self._dV = np.zeros((4, self.n_slots))
-        self._wheel_speed = np.zeros(self.n_slots)
-        self._x_state = np.zeros(self.n_slots)      # wheel positions at the state's time
-        self._FW = np.zeros((10, self.n_slots))
+        self._W2 = np.zeros((20, ns))
+        self._dV = np.zeros((4, ns))
+        self._wheel_speed = np.zeros(ns)
+        self._x_state = np.zeros(ns)      # wheel positions at the state's time
+        self._FW = np.zeros((10, ns))
 
     # ------------------------------------------------------------ modal info
     def _span_plane_matrices(self, plane: np.ndarray):
@@ -397,6 +458,15 @@ class GirderBridge(WheelStateMixin):
         if r == self.n_dof:
             return 0.0
         return float(getattr(self._integrator, which)[r])
+
+
+def _check(params: GirderParams, n_slots) -> None:
+    """Raise ``GirderParamsError`` listing every invalid parameter and an invalid n_slots."""
+    probs = params.problems()
+    if isinstance(n_slots, bool) or not isinstance(n_slots, (int, np.integer)) or n_slots < 1:
+        probs.append(f"n_slots: expected an integer >= 1, got {n_slots!r}")
+    if probs:
+        raise GirderParamsError(probs)
 
 
 __all__ = ["BOX_J", "GirderBridge", "GirderParams", "GirderParamsError",

@@ -8,18 +8,19 @@ reaction on the girder is neglected (the girder is orders of magnitude stiffer t
 EI 3.7e11 vs 6e7 N·m²), which is the usual one-way mapping. The result is the rail's deformed shape
 r(x) for both rails, y and z, on a given grid: the deterministic part of the track irregularity.
 
-Pre-processing service of the native model (DESIGN.md §1): the master may import it.
+Pre-processing service of the native model (DESIGN.md §1): the master may import it. Pure: it
+returns arrays and tables; the plot and the CSV/PNG report are in
+``master/results/bridge_plots.py``.
 """
 
 from __future__ import annotations
 
-import csv
-from pathlib import Path
-
 import numpy as np
 import scipy.sparse.linalg
 
-from bridge_fmu.slab import DOF, RX, RY, RZ, UY, UZ, SlabParams, SlabTrackBridge
+from bridge_fmu.slab.mesh import BASE, DOF, GIRDER, RX, RY, RZ, UY, UZ
+from bridge_fmu.slab.model import SlabTrackBridge
+from bridge_fmu.slab.params import SlabParams
 
 CAMBER_SHAPES = ("parabolic", "sine")
 
@@ -104,8 +105,8 @@ def rail_deformation(params: SlabParams, girder_camber=None, pier_offsets=None, 
     # reduced system: track DOFs unknown, girder DOFs imposed, piers decoupled (ignored)
     red = model.free_dofs
     layer = model.node_layer[red // DOF]
-    track = np.flatnonzero(layer <= 3)           # rails, slab, base plate
-    girder = np.flatnonzero(layer == 4)
+    track = np.flatnonzero(layer <= BASE)        # rails, slab, base plate
+    girder = np.flatnonzero(layer == GIRDER)
     K = model.K.tocsr()
     Ktt = K[track][:, track].tocsc()
     Ktg = K[track][:, girder]
@@ -134,52 +135,17 @@ def rail_deformation(params: SlabParams, girder_camber=None, pier_offsets=None, 
     return out
 
 
-def plot_rail_deformation(result: dict, path=None, title: str = "Rail deformation"):
-    """Plot a ``rail_deformation`` result (vertical and lateral, both rails, and the girder);
-    save to ``path`` (PNG) if given. Returns the matplotlib Figure."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    fig, axes = plt.subplots(2, 1, sharex=True, figsize=(10, 6))
-    x = result["x"]
-    for ax, comp in zip(axes, ("z", "y")):
-        ax.plot(x, 1e3 * result[f"girder_{comp}"], "k:", lw=1, label="girder (imposed)")
-        ax.plot(x, 1e3 * result[f"{comp}_left"], label="left rail")
-        ax.plot(x, 1e3 * result[f"{comp}_right"], "--", label="right rail")
-        ax.set_ylabel({"z": "vertical z (mm)", "y": "lateral y (mm)"}[comp])
-        ax.grid(True, alpha=0.3)
-    axes[0].legend(loc="best")
-    axes[0].set_title(title)
-    axes[1].set_xlabel("x along the track (m)")
-    fig.tight_layout()
-    if path is not None:
-        fig.savefig(path, dpi=120)
-    return fig
+RAIL_DEFORMATION_COLUMNS = ("x", "y_left", "z_left", "y_right", "z_right", "girder_y", "girder_z")
 
 
-def track_deformation_report(params: SlabParams, girder_camber=None, pier_offsets=None,
-                             x_grid=None, out_dir=".", *, bearing_offsets=None,
-                             camber_shape: str = "parabolic", name: str = "rail_deformation"):
-    """Compute ``rail_deformation`` and write ``<name>.csv`` (columns x, y_left, z_left,
-    y_right, z_right, girder_y, girder_z; m) and ``<name>.png`` into out_dir.
-    Returns (csv_path, png_path, result)."""
-    res = rail_deformation(params, girder_camber, pier_offsets, x_grid,
-                           bearing_offsets=bearing_offsets, camber_shape=camber_shape)
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    cols = ("x", "y_left", "z_left", "y_right", "z_right", "girder_y", "girder_z")
-    csv_path = out / f"{name}.csv"
-    with open(csv_path, "w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow([f"{c} (m)" for c in cols])
-        for row in zip(*(res[c] for c in cols)):
-            w.writerow([f"{v:.9e}" for v in row])
-    png_path = out / f"{name}.png"
-    import matplotlib.pyplot as plt
-    fig = plot_rail_deformation(res, png_path)
-    plt.close(fig)
-    return csv_path, png_path, res
+def rail_deformation_table(result: dict) -> tuple[list[str], np.ndarray]:
+    """A ``rail_deformation`` result as a table: (header, rows) with the header
+    ``["x (m)", "y_left (m)", …]`` (``RAIL_DEFORMATION_COLUMNS``, all in m) and rows (n, 7)
+    float, one per grid point (what ``master.results.bridge_plots`` writes as CSV)."""
+    header = [f"{c} (m)" for c in RAIL_DEFORMATION_COLUMNS]
+    return header, np.column_stack([np.asarray(result[c], dtype=float)
+                                    for c in RAIL_DEFORMATION_COLUMNS])
 
 
-__all__ = ["CAMBER_SHAPES", "girder_displacement", "plot_rail_deformation", "rail_deformation",
-           "track_deformation_report"]
+__all__ = ["CAMBER_SHAPES", "RAIL_DEFORMATION_COLUMNS", "girder_displacement", "rail_deformation",
+           "rail_deformation_table"]

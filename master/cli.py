@@ -14,24 +14,43 @@
 from __future__ import annotations
 
 import argparse
+import logging
 import sys
 from pathlib import Path
 
 from master.errors import TtbiError
-from master.scenario import ROOT, SWEEP_STATISTICS
+from master.paths import ROOT
+from master.scenario.spec import SWEEP_STATISTICS
+from bridge_fmu.slab import SlabTrackBridge
+from master.results.bridge_plots import write_mode_report
+from master.crossing import run
+from master.studies.irregularity_report import irregularity_report
+from master.studies.track_deformation_report import report
+from master.fmi.build import build_fmus
+from master.fmi.contract import check_fmu
+from master.fmi.instance import exit_process
+from master.results.safety import report_lines
+from master.results.write import write_results
+from master.scenario.load import load_scenario
+from master.scenario.resolve import slab_params
+from master.studies.aftershock_map import aftershock_map
+from master.studies.coupling_study import SCHEMES, coupling_study, write_study
+from master.studies.paper_report import write_report
+from master.studies.ssp import export_ssp
+from master.studies.sweep import QUANTITIES, run_sweep, sweep_status
+from master.uq.executor import Execution
+from master.uq.study import convergence_plots, run_study, study_status
+from master.results.contact_plots import contact_geometry_main
 
 DEFAULT_SCENARIO = ROOT / "scenarios" / "quickstart.toml"
 
 
 def _build(args) -> int:
-    from master.build import build_fmus
     build_fmus(args.dest, wheel_slots=args.wheel_slots, span_slots=args.span_slots, force=args.force)
     return 0
 
 
 def _run(args) -> int:
-    from master.run import run, write_results
-    from master.scenario import load_scenario
     scn = load_scenario(args.scenario, args.set or ())
     out = Path(args.out) if args.out else Path.cwd() / "out" / scn.run.name
     res = run(scn, progress=not args.quiet)
@@ -48,7 +67,6 @@ def _run(args) -> int:
         print(f"Sperling index, worst car: vertical {float(ds['sperling_z'].max()):.2f}, "
               f"lateral {float(ds['sperling_y'].max()):.2f}")
     if "peak_qp" in ds:   # [aftershock]: safety indices and first exceedances
-        from master.aftershock import report_lines
         print("\n".join(report_lines(ds)))
     print(f"{ds.attrs['steps_done']} macro steps in {res.wall_time:.1f} s; wrote:")
     for f in files:
@@ -60,8 +78,6 @@ def _run(args) -> int:
 
 
 def _irregularity(args) -> int:
-    from master.irregularity import irregularity_report
-    from master.scenario import load_scenario
     scn = load_scenario(args.scenario, args.set or ())
     out = Path(args.out) if args.out else Path.cwd() / "out" / scn.run.name
     for f in irregularity_report(scn, out, n_samples=args.samples, n_terms=args.terms):
@@ -70,8 +86,6 @@ def _irregularity(args) -> int:
 
 
 def _coupling_study(args) -> int:
-    from master.coupling_study import SCHEMES, coupling_study, write_study
-    from master.scenario import load_scenario
     scn = load_scenario(args.scenario, args.set or ())
     steps = [float(v) for v in args.steps.split(",")]
     schemes = args.schemes.split(",") if args.schemes else SCHEMES
@@ -85,8 +99,6 @@ def _coupling_study(args) -> int:
 def _track_deformation(args) -> int:
     """Rail deformation of the scenario's [deformation] keys; --camber / --pier-offsets override
     its creep and seismic keys."""
-    from master.scenario import load_scenario
-    from master.track_deformation import report
     scn = load_scenario(args.scenario, args.set or ())
     piers = None
     if args.pier_offsets:  # lateral residual displacement of each pier top; abutments stay
@@ -106,9 +118,6 @@ def _track_deformation(args) -> int:
 
 
 def _modes(args) -> int:
-    from bridge_fmu.slab import SlabTrackBridge, write_mode_report
-    from master.monolithic import slab_params
-    from master.scenario import load_scenario
     scn = load_scenario(args.scenario, args.set or ())
     model = SlabTrackBridge(slab_params(scn), 2)
     out = Path(args.out) if args.out else Path.cwd() / "out" / f"{scn.run.name}_modes.csv"
@@ -120,16 +129,13 @@ def _modes(args) -> int:
 
 
 def _study(args) -> int:
-    from master.scenario import load_scenario
-    from master.study import run_study
     scn = load_scenario(args.scenario, args.set or ())
     if args.plot and not args.status:
         raise TtbiError("--plot goes with --status (it draws a study's convergence, runs nothing)")
     if args.status:
         return _study_status(scn, args)
-    res = run_study(scn, args.method, samples=args.samples, out_dir=args.out, workers=args.workers,
-                    scheduler=args.scheduler, resume=args.resume, progress=not args.quiet,
-                    retry_failed=args.retry_failed)
+    res = run_study(scn, args.method, samples=args.samples, out_dir=args.out, resume=args.resume,
+                    execution=_execution(args))
     ds = res.dataset
     if "mean_mid_z" in ds:
         s = min(3, ds.sizes["span"])
@@ -142,7 +148,6 @@ def _study(args) -> int:
 
 def _study_status(scn, args) -> int:
     """``ttbi study --status``: progress and interim results, computing nothing."""
-    from master.study import study_status
     st = study_status(scn, args.method, args.out)
     print(f"{st['folder']}: {st['method']}, {st['done']} of {st['n_points']} runs finished, "
           f"{st['failed']} failed; {st['crossing_s']:.1f} s per crossing, "
@@ -158,7 +163,6 @@ def _study_status(scn, args) -> int:
     if args.plot:
         if st["method"] != "mcs" or st["done"] < 2:
             raise TtbiError("--plot draws the convergence of a Monte Carlo study with at least 2 finished samples")
-        from master.study import convergence_plots
         for f in convergence_plots(st["folder"]):
             print(f"wrote {f}")
     return 0
@@ -177,11 +181,8 @@ def _failures_and_files(failed, files, what, key) -> int:
 def _sweep(args) -> int:
     import numpy as np
 
-    from master.scenario import load_scenario
-    from master.sweep import QUANTITIES, run_sweep
     scn = load_scenario(args.scenario, args.set or ())
     if args.status:
-        from master.sweep import sweep_status
         st = sweep_status(scn, args.statistic, args.out)
         print(f"{st['folder']}: {st['statistic']} sweep, {st['done']} of {st['planned']} runs finished, "
               f"{st['failed']} failed")
@@ -190,9 +191,7 @@ def _sweep(args) -> int:
         if st["eta_h"] > 0:
             print(f"recent rate {st['rate_per_h']:.0f} runs/h: about {st['eta_h']:.1f} h to go at that rate")
         return 0
-    res = run_sweep(scn, args.statistic, out_dir=args.out, workers=args.workers,
-                    scheduler=args.scheduler, resume=args.resume, progress=not args.quiet,
-                    retry_failed=args.retry_failed)
+    res = run_sweep(scn, args.statistic, out_dir=args.out, resume=args.resume, execution=_execution(args))
     ds = res.dataset
     sw = scn.sweep
     print(f"{ds.attrs['statistic']} sweep: {ds.attrs['n_done']} of {ds.attrs['n_points']} points "
@@ -208,15 +207,12 @@ def _sweep(args) -> int:
 
 
 def _paper_report(args) -> int:
-    from master.paper_report import write_report
     path = write_report(args.root, args.out)
     print(f"wrote {path}")
     return 0
 
 
 def _aftershock_map(args) -> int:
-    from master.aftershock import aftershock_map
-    from master.scenario import load_scenario
     scn = load_scenario(args.scenario, args.set or ())
     speeds = [float(v) for v in args.speeds.split(",")]
     pgas = [float(v) for v in args.pgas.split(",")]
@@ -226,7 +222,6 @@ def _aftershock_map(args) -> int:
 
 
 def _contact_geometry(args) -> int:
-    from vehicle_fmu.wheelrail_geometry import contact_geometry_main
     try:
         res = contact_geometry_main(args.wheel, args.rail, args.out, gauge=args.gauge,
                                     rail_inclination=args.rail_inclination,
@@ -247,7 +242,6 @@ def _contact_geometry(args) -> int:
 def _validate(args) -> int:
     from fmpy.validation import validate_fmu
 
-    from master.contract import check_fmu
     problems = validate_fmu(args.fmu)
     for p in problems:
         print(f"fmpy validate: {p}")
@@ -258,12 +252,16 @@ def _validate(args) -> int:
 
 
 def _export_ssp(args) -> int:
-    from master.scenario import load_scenario
-    from master.ssp import export_ssp
     path = export_ssp(load_scenario(args.scenario, args.set or ()), args.out,
                       ignore_irregularity=args.ignore_irregularity)
     print(f"wrote {path}")
     return 0
+
+
+def _execution(args) -> Execution:
+    """The ``Execution`` of the study and sweep flags (checked: a clear error, not a Dask traceback)."""
+    return Execution(workers=args.workers, scheduler=args.scheduler, retry_failed=args.retry_failed,
+                     progress=not args.quiet)
 
 
 def _distributed_options(p, what: str, unit: str, where: str) -> None:
@@ -274,7 +272,6 @@ def _distributed_options(p, what: str, unit: str, where: str) -> None:
     p.add_argument("--retry-failed", action="store_true",
                    help="with --resume: run the recorded failures again (they are skipped otherwise)")
     p.add_argument("--out", help=f"{what} root (default: ./out/<run name>); results in {where}")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
 def _scenario_argument(p, **kw) -> None:
@@ -286,35 +283,33 @@ def _scenario_argument(p, **kw) -> None:
                         "--set vehicle.speed_kmh=300; checked like the file")
 
 
-def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="ttbi", description="Train-track-bridge interaction by FMI co-simulation")
-    sub = parser.add_subparsers(dest="command", required=True)
-    b = sub.add_parser("build-fmus", help="build fmus/vehicle.fmu and fmus/bridge.fmu (only when sources changed)")
+def _add_model_commands(sub, common) -> None:
+    """build-fmus, run, irregularity, coupling-study, track-deformation, modes."""
+    b = sub.add_parser("build-fmus", parents=[common], help="build fmus/vehicle.fmu and fmus/bridge.fmu (only when sources changed)")
     b.add_argument("--dest", default=str(ROOT / "fmus"))
     b.add_argument("--wheel-slots", type=int, default=128)
     b.add_argument("--span-slots", type=int, default=10)
     b.add_argument("--force", action="store_true", help="rebuild even if up to date")
     b.set_defaults(func=_build)
-    r = sub.add_parser("run", help="run one crossing from a scenario file")
+    r = sub.add_parser("run", parents=[common], help="run one crossing from a scenario file")
     _scenario_argument(r, nargs="?", default=str(DEFAULT_SCENARIO),
                        help="scenario TOML (default: scenarios/quickstart.toml)")
     r.add_argument("--out", help="output folder (default: ./out/<run name>)")
     r.add_argument("--no-plots", action="store_true")
-    r.add_argument("--quiet", action="store_true", help="no progress bar")
     r.set_defaults(func=_run)
-    i = sub.add_parser("irregularity", help="plots of a scenario's random track: sample, PSD, KLE")
+    i = sub.add_parser("irregularity", parents=[common], help="plots of a scenario's random track: sample, PSD, KLE")
     _scenario_argument(i)
     i.add_argument("--out", help="output folder (default: ./out/<run name>)")
     i.add_argument("--samples", type=int, default=200, help="samples for the PSD check")
     i.add_argument("--terms", type=int, default=130, help="KLE terms (paper: 130)")
     i.set_defaults(func=_irregularity)
-    c = sub.add_parser("coupling-study", help="coupling schemes against the converged coupling as h grows")
+    c = sub.add_parser("coupling-study", parents=[common], help="coupling schemes against the converged coupling as h grows")
     _scenario_argument(c)
     c.add_argument("--steps", default="0.002,0.001,0.0005", help="macro steps (s), comma-separated")
     c.add_argument("--schemes", default="", help="comma-separated (default: all)")
     c.add_argument("--out", help="output folder")
     c.set_defaults(func=_coupling_study)
-    t = sub.add_parser("track-deformation", help="rail deformation from an imposed girder camber or "
+    t = sub.add_parser("track-deformation", parents=[common], help="rail deformation from an imposed girder camber or "
                        "residual pier-top displacements (static mapping of the slab-track model)")
     _scenario_argument(t)
     t.add_argument("--camber", type=float,
@@ -322,12 +317,16 @@ def main(argv=None) -> int:
     t.add_argument("--pier-offsets", help="lateral residual displacement of each pier top (m), comma-separated")
     t.add_argument("--out", help="output folder")
     t.set_defaults(func=_track_deformation)
-    m = sub.add_parser("modes", help="the first modes of the slab-track bridge with their type")
+    m = sub.add_parser("modes", parents=[common], help="the first modes of the slab-track bridge with their type")
     _scenario_argument(m)
     m.add_argument("--n", type=int, default=20)
     m.add_argument("--out", help="CSV path")
     m.set_defaults(func=_modes)
-    st = sub.add_parser("study", help="NPEM or Monte Carlo study over the KLE random track (Dask, resumable)")
+
+
+def _add_study_commands(sub, common) -> None:
+    """study, sweep."""
+    st = sub.add_parser("study", parents=[common], help="NPEM or Monte Carlo study over the KLE random track (Dask, resumable)")
     _scenario_argument(st)
     st.add_argument("--method", choices=("npem", "mcs"), help="default: the scenario's [study] method")
     st.add_argument("--samples", type=int, help="MCS samples (default: [study] samples)")
@@ -338,7 +337,7 @@ def main(argv=None) -> int:
                          "standard errors and the NPEM result beside them (<out>/mcs/convergence_*.png)")
     _distributed_options(st, "study", "samples", "<out>/<method>")
     st.set_defaults(func=_study)
-    sw = sub.add_parser("sweep", help="the paper's parameter sweeps (Figs. 9-11): max accelerations "
+    sw = sub.add_parser("sweep", parents=[common], help="the paper's parameter sweeps (Figs. 9-11): max accelerations "
                         "against the [sweep] keys (Dask, resumable)")
     _scenario_argument(sw)
     sw.add_argument("--statistic", choices=SWEEP_STATISTICS,
@@ -351,7 +350,10 @@ def main(argv=None) -> int:
     _distributed_options(sw, "sweep", "runs", "<out>/sweep-<statistic>")
     sw.set_defaults(func=_sweep)
 
-    cg = sub.add_parser("contact-geometry", help="contact-point map, rolling-radius difference and "
+
+def _add_tool_commands(sub, common) -> None:
+    """contact-geometry, paper-report, aftershock-map, validate-fmu, export-ssp."""
+    cg = sub.add_parser("contact-geometry", parents=[common], help="contact-point map, rolling-radius difference and "
                         "contact angle of a wheel/rail profile pair (PNG), equivalent conicity")
     cg.add_argument("--wheel", default="S1002", help="S1002, LM or a CSV of y,z (mm)")
     cg.add_argument("--rail", default="UIC60", help="UIC60/60E1, 60kg/CHN60 or a CSV of y,z (mm)")
@@ -367,12 +369,12 @@ def main(argv=None) -> int:
                          "static wheel load, paper Table 4; 0: rigid contact only)")
     cg.set_defaults(func=_contact_geometry)
 
-    pr = sub.add_parser("paper-report", help="markdown report: our paper-scenario results beside the paper's")
+    pr = sub.add_parser("paper-report", parents=[common], help="markdown report: our paper-scenario results beside the paper's")
     pr.add_argument("--root", help="output root the studies wrote to (default: ./out)")
     pr.add_argument("--out", help="report path (default: <root>/paper_report.md)")
     pr.set_defaults(func=_paper_report)
 
-    am = sub.add_parser("aftershock-map", help="max Q/P and ΔP/P over speed x aftershock PGA (one "
+    am = sub.add_parser("aftershock-map", parents=[common], help="max Q/P and ΔP/P over speed x aftershock PGA (one "
                         "crossing per point, resumable)")
     _scenario_argument(am)
     am.add_argument("--speeds", default="200,250,300", help="train speeds (km/h), comma-separated")
@@ -381,16 +383,46 @@ def main(argv=None) -> int:
     am.add_argument("--restart", action="store_true", help="rerun points already done")
     am.add_argument("--out", help="output folder (default: ./out/<run name>_map)")
     am.set_defaults(func=_aftershock_map)
-    v = sub.add_parser("validate-fmu", help="check an FMU with fmpy validate and against the ttbi-1 contract")
+    v = sub.add_parser("validate-fmu", parents=[common], help="check an FMU with fmpy validate and against the ttbi-1 contract")
     v.add_argument("fmu")
     v.set_defaults(func=_validate)
-    e = sub.add_parser("export-ssp", help="write the scenario's vehicle-bridge system as an SSP 1.0 archive")
+    e = sub.add_parser("export-ssp", parents=[common], help="write the scenario's vehicle-bridge system as an SSP 1.0 archive")
     _scenario_argument(e)
     e.add_argument("--out", help="archive path (default: ./<run name>.ssp)")
     e.add_argument("--ignore-irregularity", action="store_true",
                    help="export even if the scenario has a track irregularity (the archive cannot carry it)")
     e.set_defaults(func=_export_ssp)
-    args = parser.parse_args(argv)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The ``ttbi`` argument parser; every subcommand takes ``--quiet`` / ``--verbose``."""
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("-q", "--quiet", action="store_true", help="warnings and errors only, no progress bar")
+    common.add_argument("-v", "--verbose", action="store_true", help="debug messages too")
+    parser = argparse.ArgumentParser(prog="ttbi", description="Train-track-bridge interaction by FMI co-simulation")
+    sub = parser.add_subparsers(dest="command", required=True)
+    _add_model_commands(sub, common)
+    _add_study_commands(sub, common)
+    _add_tool_commands(sub, common)
+    return parser
+
+
+def configure_logging(quiet: bool = False, verbose: bool = False) -> None:
+    """Messages of the ``master`` loggers to stderr, one line each: INFO by default,
+    WARNING with ``quiet``, DEBUG with ``verbose``."""
+    level = logging.DEBUG if verbose else logging.WARNING if quiet else logging.INFO
+    logger = logging.getLogger("master")
+    logger.setLevel(level)
+    if not any(getattr(h, "ttbi", False) for h in logger.handlers):
+        handler = logging.StreamHandler()
+        handler.ttbi = True
+        handler.setFormatter(logging.Formatter("%(message)s"))
+        logger.addHandler(handler)
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    configure_logging(args.quiet, args.verbose)
     try:
         return args.func(args)
     except TtbiError as exc:
@@ -399,9 +431,8 @@ def main(argv=None) -> int:
 
 
 def entry() -> None:
-    """The ``ttbi`` console script: ``main`` and then ``master.fmu.exit_process`` (the exit
+    """The ``ttbi`` console script: ``main`` and then ``master.fmi.instance.exit_process`` (the exit
     status of the command, without the interpreter teardown once an FMU was loaded)."""
-    from master.fmu import exit_process
     exit_process(main())
 
 

@@ -62,7 +62,7 @@ def main(n_calls=5000):
     rail = np.zeros((4, 64))
     rail[1] = 1e-4
     nref = np.full(64, 7e4)
-    from vehicle_fmu.vehicle3d import profile_geometry
+    from vehicle_fmu.ice3 import profile_geometry
     for name, geo in (("profile (rigid)", g), ("profile (elastic, the vehicle's default)",
                                                profile_geometry("S1002", "UIC60")), ("equivalent", eq)):
         call = lambda: contact_forces(qv, rail, 50.0, geo, p, nref, side)  # noqa: E731

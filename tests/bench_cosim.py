@@ -18,13 +18,18 @@ from pathlib import Path
 
 import numpy as np
 
-from master.contract import check_bridge, check_vehicle
-from master.cosim import Exchange, make_algorithm, simulate
-from master.fmu import FmuInstance
-from master.observers import Recorder
-from master.run import bridge_parameters, fmu_paths, make_profile, vehicle_parameters
-from master.scenario import ROOT, load_scenario
-from master.slaves import FmuBridge, FmuVehicle
+from master.fmi.contract import check_bridge, check_vehicle
+from master.cosim.exchange import Exchange
+from master.cosim.algorithms import make_algorithm
+from master.cosim.loop import simulate
+from master.fmi.instance import FmuInstance
+from master.cosim.observers import Recorder
+from master.scenario.resolve import bridge_parameters, vehicle_parameters
+from master.fmi.pool import fmu_paths
+from master.excitation.composite import make_profile
+from master.paths import ROOT
+from master.scenario.load import load_scenario
+from master.fmi.slaves import FmuBridge, FmuVehicle
 
 
 class Timed:
@@ -75,7 +80,7 @@ def main():
                     help="scheme (default gauss-seidel: one exchange per macro step)")
     args = ap.parse_args()
     scn = load_scenario(args.scenario)
-    vpath, bpath = fmu_paths(scn, log=lambda *a: None)
+    vpath, bpath = fmu_paths(scn)
     with FmuInstance(check_vehicle(vpath)) as vf, FmuInstance(check_bridge(bpath)) as bf:
         buckets = dict(exchange=0.0, vehicle=0.0, bridge=0.0)
         v = Timed(FmuVehicle(vf, vehicle_parameters(scn)), buckets, "vehicle")

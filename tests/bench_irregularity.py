@@ -22,9 +22,9 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from master.kle import kle_from_samples, kle_from_spectrum  # noqa: E402
-from master.random_track import Band, FrequencyGrid, fft_samples, series_samples  # noqa: E402
-from master.spectra import get_spectrum  # noqa: E402
+from master.excitation.kle import kle_from_samples, kle_from_spectrum  # noqa: E402
+from master.excitation.random_track import Band, FrequencyGrid, fft_samples, series_samples  # noqa: E402
+from master.excitation.spectra import get_spectrum  # noqa: E402
 
 
 def timed(label, fun, target=None):

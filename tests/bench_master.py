@@ -7,9 +7,11 @@ import time
 
 import numpy as np
 
-from master.cosim import Exchange, GaussSeidel, simulate
-from master.observers import Recorder
-from master.profiles import GridProfile
+from master.cosim.exchange import Exchange
+from master.cosim.algorithms import GaussSeidel
+from master.cosim.loop import simulate
+from master.cosim.observers import Recorder
+from master.excitation.profiles import GridProfile
 
 
 class NullVehicle:
@@ -65,7 +67,7 @@ if __name__ == "__main__":
             p.evaluate(xw, 55.0, out=out)
         best = min(best, (time.perf_counter() - t0) / 20000 * 1e6)
     print(f"GridProfile.evaluate, 64 wheels:  {best:6.1f} µs/call (best of 5)")
-    from master.profiles import WheelIrregularity
+    from master.excitation.profiles import WheelIrregularity
     wi = WheelIrregularity(p, xw, 55.0, 1e-3)
     best = np.inf
     for _ in range(5):

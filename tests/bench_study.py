@@ -19,15 +19,18 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from master.irregularity import random_field  # noqa: E402
-from master.mcs import mcs_points  # noqa: E402
-from master.scenario import ROOT, load_scenario  # noqa: E402
-from master.study import crossing, run_points  # noqa: E402
+from master.uq.executor import Execution
+from master.excitation.irregularity import random_field  # noqa: E402
+from master.uq.mcs import mcs_points  # noqa: E402
+from master.paths import ROOT
+from master.scenario.load import load_scenario
+from master.uq.study import crossing
+from master.uq.executor import run_points
 
 
 def _warm(path, field):
-    from master.scenario import load_scenario as ls
-    from master.study import crossing as c
+    from master.scenario.load import load_scenario as ls
+    from master.uq.study import crossing as c
     c(ls(path), np.zeros(field.dim), field=field)
 
 
@@ -51,7 +54,7 @@ def main(argv=None):
 
     crossing(scn, np.zeros(dim), field=field)              # warm: FMUs
     t = time.perf_counter()
-    run_points(scn, pts, tmp / "serial", workers=0, progress=False, fn_kwargs={"field": field})
+    run_points(scn, pts, tmp / "serial", fn_kwargs={"field": field}, execution=Execution(workers=0, progress=False))
     t1 = time.perf_counter() - t
     rss1 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
     rate1 = 60 * args.runs / t1
@@ -61,8 +64,7 @@ def main(argv=None):
                       silence_logs=40) as cluster, Client(cluster) as client:
         client.run(_warm, args.scenario, field)
         t = time.perf_counter()
-        run_points(scn, pts, tmp / "dask", scheduler=cluster.scheduler_address, progress=False,
-                   fn_kwargs={"field": field})
+        run_points(scn, pts, tmp / "dask", fn_kwargs={"field": field}, execution=Execution(scheduler=cluster.scheduler_address, progress=False))
         t2 = time.perf_counter() - t
         mem = client.run(_memory)
     rate2 = 60 * args.runs / t2

@@ -26,7 +26,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
 
-from vehicle_fmu.vehicle3d import Ice3Train3D, profile_geometry  # noqa: E402
+from vehicle_fmu.ice3 import Ice3Train3D, profile_geometry  # noqa: E402
 
 
 def main(n_steps=2000, repeats=5):

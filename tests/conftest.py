@@ -1,4 +1,5 @@
 """Shared fixtures: the built FMUs (built once per session, only if out of date)."""
+import logging
 import os
 
 # One BLAS thread: on 2 cores shared by the FMUs and pytest, OpenBLAS threads in eigh
@@ -7,13 +8,13 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import pytest  # noqa: E402
 
-from master.build import build_fmus  # noqa: E402
+from master.fmi.build import build_fmus  # noqa: E402
 
 
 @pytest.fixture(scope="session")
 def fmus():
     """{"vehicle": Path, "bridge": Path} of the FMUs built from this checkout."""
-    return build_fmus(log=lambda *a: None)
+    return build_fmus()
 
 
 _EXIT = {}
@@ -26,8 +27,23 @@ def pytest_sessionfinish(session, exitstatus):
 @pytest.hookimpl(trylast=True)
 def pytest_unconfigure(config):
     """After pytest has written everything: end without the interpreter teardown if an FMU
-    library was loaded in this process (``master.fmu.exit_process``: PythonFMU's teardown
+    library was loaded in this process (``master.fmi.instance.exit_process``: PythonFMU's teardown
     sporadically aborted the process after all tests had passed)."""
-    from master import fmu
+    from master.fmi import instance as fmu
     if fmu._LOADED and "status" in _EXIT:
         fmu.exit_process(_EXIT["status"])
+
+
+@pytest.fixture
+def logs():
+    """The messages of the ``master`` loggers during the test, as a live list of strings."""
+    msgs = []
+    handler = logging.Handler(logging.INFO)
+    handler.emit = lambda record: msgs.append(record.getMessage())
+    logger = logging.getLogger("master")
+    level = logger.level
+    logger.setLevel(logging.INFO)
+    logger.addHandler(handler)
+    yield msgs
+    logger.removeHandler(handler)
+    logger.setLevel(level)

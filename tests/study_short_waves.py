@@ -18,8 +18,10 @@ from dataclasses import replace
 
 import numpy as np
 
-from master.run import run
-from master.scenario import load_scenario, ROOT, IrregularitySpec
+from master.crossing import run
+from master.scenario.load import load_scenario
+from master.paths import ROOT
+from master.scenario.spec import IrregularitySpec
 
 
 def main():
@@ -35,7 +37,7 @@ def main():
     for seed in range(1, args.seeds + 1):
         for name, kw in cases.items():
             scn = replace(base, irregularity=IrregularitySpec(seed=seed, **kw))
-            ds = run(scn, progress=False, log=lambda *a: None).dataset
+            ds = run(scn, progress=False).dataset
             static = float(ds["wheel_Q"].values[0].mean())
             res[name].append((float(ds["peak_car_az"].max()),
                               float((ds["wheel_Q_max"] - ds["wheel_Q_min"]).max()) / 2 / static,

@@ -8,18 +8,19 @@ import pytest
 import scipy.sparse.linalg
 
 from bridge_fmu.slab import SlabParams, SlabTrackBridge
-from master.aftershock import SafetyRecorder
-from master.cosim import Exchange, FixedPoint, simulate
+from master.cosim.safety import SafetyRecorder
+from master.cosim.exchange import Exchange
+from master.cosim.algorithms import FixedPoint
+from master.cosim.loop import simulate
 from master.errors import ScenarioError
-from master.ground_motion import (AftershockSpec, SupportMotion, baseline_corrected,
-                                  coherent_synthetic, harichandran_vanmarcke, prepare, read_record,
-                                  wave_delays)
-from master.observers import Recorder
-from master.profiles import GridProfile
-from master.scenario import scenario_from_dict
-from master.seismic import G, SyntheticMotion, linear_exact, load_elcentro
-from master.slaves import ModelBridge, ModelVehicle
-from vehicle_fmu.models import build_vehicle
+from master.scenario.spec import AftershockSpec
+from master.excitation.ground_motion import SupportMotion, baseline_corrected, coherent_synthetic, harichandran_vanmarcke, prepare, read_record, wave_delays
+from master.cosim.observers import Recorder
+from master.excitation.profiles import GridProfile
+from master.scenario.load import scenario_from_dict
+from master.excitation.seismic import G, SyntheticMotion, linear_exact, load_elcentro
+from master.fmi.slaves import ModelBridge, ModelVehicle
+from vehicle_fmu.factory import build_vehicle
 
 H = 1e-3
 UNDAMPED = dict(damping_ratio=0.0, fastener_cx=0.0, fastener_cy=0.0, fastener_cz=0.0,
@@ -358,7 +359,7 @@ def test_aftershock_scenario_keys_and_errors(tmp_path):
     # the train starts 100 m before the bridge: the motion may arrive before it enters
     ok = scenario_from_dict({"bridge": {"track": "slab"}, "vehicle": {"x_front": -100.0},
                              "aftershock": {"pga_g": 0.1, "start": -1.0, "wave_speed": -650.0}})
-    from master.ground_motion import support_motion_for
+    from master.excitation.ground_motion import support_motion_for
     sm = support_motion_for(ok)
     assert sm.n == ok.bridge.n_spans + 1
     t_arr = 100.0 / ok.vehicle.speed - 1.0
@@ -374,9 +375,9 @@ def test_aftershock_scenario_keys_and_errors(tmp_path):
 def test_bridge_fmu_support_motion_equals_the_model(fmus, tmp_path):
     """The FMU's support inputs drive the same model: FMU == in-process to round-off; an FMU
     run without support_motion keeps its plain outputs."""
-    from master.contract import check_bridge
-    from master.fmu import FmuInstance
-    from master.slaves import FmuBridge
+    from master.fmi.contract import check_bridge
+    from master.fmi.instance import FmuInstance
+    from master.fmi.slaves import FmuBridge
     iface = check_bridge(fmus["bridge"])
     params = dict(n_spans=2, span_length=32.5, pier_height=14.0, bridge_start=13.0, track="slab",
                   support_motion="multiple", config="")
@@ -420,33 +421,35 @@ def test_safety_recorder_leaves_out_wheels_near_the_track_end():
 
 
 @pytest.mark.slow   # ~15 s alone, ~30 s on a busy machine
-def test_aftershock_map_runs_points_once_and_resumes(tmp_path):
+def test_aftershock_map_runs_points_once_and_resumes(tmp_path, logs):
     """One point of the small scenario through ``ttbi aftershock-map``'s function: the map
     files are written, and a second call reads the saved point instead of rerunning it."""
-    from master.aftershock import aftershock_map
-    from master.scenario import ROOT, load_scenario
+    from master.studies.aftershock_map import aftershock_map
+    from master.paths import ROOT
+    from master.scenario.load import load_scenario
     scn = load_scenario(ROOT / "scenarios" / "aftershock_small.toml")
     scn = replace(scn, run=replace(scn.run, free_vibration=0.0))
-    logs = []
-    res = aftershock_map(scn, [250.0], [0.1], tmp_path, log=logs.append)
+    res = aftershock_map(scn, [250.0], [0.1], tmp_path)
     pt = res["points"][0]
     assert pt["ok"] and 0 < pt["max_qp"] < 0.8 and 0 < pt["max_dpp"] < 0.6, pt
     assert all(f.exists() for f in res["files"])
-    again = aftershock_map(scn, [250.0], [0.1], tmp_path, log=logs.append)
+    again = aftershock_map(scn, [250.0], [0.1], tmp_path)
     assert again["points"][0] == pt and any("resumed" in s for s in logs)
 
 
 @pytest.mark.fmu
 def test_study_crossing_shakes_the_bridge_like_ttbi_run():
     """A study sample of an aftershock scenario runs with the support motion, as `ttbi run`."""
-    from master.run import run
-    from master.scenario import ROOT, load_scenario
-    from master.study import close_instances, crossing
+    from master.crossing import run
+    from master.paths import ROOT
+    from master.scenario.load import load_scenario
+    from master.fmi.pool import POOL
+    from master.uq.study import crossing
     scn = load_scenario(ROOT / "scenarios" / "aftershock_small.toml")
-    ref = run(scn, progress=False, log=lambda *a: None).dataset
+    ref = run(scn, progress=False).dataset
     try:
         s = crossing(scn, None)
     finally:
-        close_instances()
+        POOL.close()
     np.testing.assert_allclose(s.peaks["peak_mid_y"], ref["peak_mid_y"].values, rtol=1e-12)
     np.testing.assert_allclose(s.peaks["peak_car_ay"], ref["peak_car_ay"].values, rtol=1e-12)

@@ -8,10 +8,11 @@ import zipfile
 import pytest
 import xarray as xr
 
-from master.contract import check_bridge, check_vehicle
+from master.fmi.contract import check_bridge, check_vehicle
 from master.errors import CouplingError, FMUCallError, InterfaceError, ScenarioError
-from master.run import run, write_results
-from master.scenario import load_scenario
+from master.crossing import run
+from master.results.write import write_results
+from master.scenario.load import load_scenario
 
 
 def test_malformed_scenario_lists_every_problem(tmp_path):
@@ -167,20 +168,19 @@ def test_bad_vehicle_config_reaches_the_user_through_the_fmu(fmus, tmp_path):
 
 
 def test_build_refuses_bad_slot_counts(tmp_path):
-    from master.build import build_fmus
+    from master.fmi.build import build_fmus
     with pytest.raises(ValueError, match="even"):
         build_fmus(tmp_path, wheel_slots=7)
 
 
 @pytest.mark.fmu
-def test_build_skips_up_to_date_and_rebuilds_on_change(tmp_path):
-    from master.build import build_fmus
-    msgs = []
-    build_fmus(tmp_path, wheel_slots=8, span_slots=2, log=msgs.append)
-    build_fmus(tmp_path, wheel_slots=8, span_slots=2, log=msgs.append)
-    assert sum("up to date" in m for m in msgs) == 2, msgs
-    build_fmus(tmp_path, wheel_slots=10, span_slots=2, log=msgs.append)
-    assert sum("building" in m for m in msgs) == 4, msgs
+def test_build_skips_up_to_date_and_rebuilds_on_change(tmp_path, logs):
+    from master.fmi.build import build_fmus
+    build_fmus(tmp_path, wheel_slots=8, span_slots=2)
+    build_fmus(tmp_path, wheel_slots=8, span_slots=2)
+    assert sum("up to date" in m for m in logs) == 2, logs
+    build_fmus(tmp_path, wheel_slots=10, span_slots=2)
+    assert sum("building" in m for m in logs) == 4, logs
     assert check_vehicle(tmp_path / "vehicle.fmu").n_slots == 10
     shutil.rmtree(tmp_path)
 

@@ -1,7 +1,7 @@
-"""The C source vehicle FMU (``fmus/vehicle_c.fmu``, master/cbuild.py) against the pythonfmu one.
+"""The C source vehicle FMU (``fmus/vehicle_c.fmu``, master/fmi/cbuild.py) against the pythonfmu one.
 
 Same names, causalities and types as ``fmus/vehicle.fmu``; ``fmpy validate`` and the
-ttbi-1 check pass; the same Yang–Yau crossing through ``master.run.run`` within 1e-6
+ttbi-1 check pass; the same Yang–Yau crossing through ``master.crossing.run`` within 1e-6
 relative (measured: agreement to round-off); kinds B and C step by step against
 ``vehicle_fmu.models.SprungMass``; bad parameters are refused with every problem logged.
 """
@@ -10,15 +10,15 @@ import pytest
 from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
-from master.cbuild import build_vehicle_c, find_compiler, sprung_mass_parameters
-from master.contract import check_vehicle
+from master.fmi.cbuild import build_vehicle_c, find_compiler, sprung_mass_parameters
+from master.fmi.contract import check_vehicle
 from master.errors import FMUCallError
-from master.fmu import FmuInstance
-from master.run import run
-from master.scenario import scenario_from_dict
-from master.slaves import FmuVehicle
+from master.fmi.instance import FmuInstance
+from master.crossing import run
+from master.scenario.load import scenario_from_dict
+from master.fmi.slaves import FmuVehicle
 from tests.test_cosim import YY, yang_yau_scenario
-from vehicle_fmu.models import build_vehicle
+from vehicle_fmu.factory import build_vehicle
 
 try:
     find_compiler()
@@ -32,7 +32,7 @@ pytestmark = [pytest.mark.fmu, pytest.mark.skipif(not HAVE_CC, reason="no C comp
 @pytest.fixture(scope="module")
 def c_fmu(fmus):
     """fmus/vehicle_c.fmu, built by build_fmus (the ``fmus`` fixture) or here."""
-    return fmus.get("vehicle_c") or build_vehicle_c(log=lambda *a: None)
+    return fmus.get("vehicle_c") or build_vehicle_c()
 
 
 def test_model_description_matches_the_pythonfmu_vehicle(c_fmu, fmus):
@@ -54,32 +54,30 @@ def test_model_description_matches_the_pythonfmu_vehicle(c_fmu, fmus):
                                     "contact_stiffness")}
 
 
-def test_rebuild_only_when_sources_change(c_fmu, tmp_path, monkeypatch):
-    logs = []
-    build_vehicle_c(c_fmu.parent, log=logs.append)
+def test_rebuild_only_when_sources_change(c_fmu, tmp_path, monkeypatch, logs):
+    build_vehicle_c(c_fmu.parent)
     assert logs and "current" in logs[0], logs
     import shutil
 
-    import master.cbuild as cb
+    import master.fmi.cbuild as cb
     src = tmp_path / "csrc"
     shutil.copytree(cb.CSRC, src)
     monkeypatch.setattr(cb, "CSRC", src)
     shutil.copyfile(c_fmu, tmp_path / cb.FMU_NAME)
     logs.clear()
-    build_vehicle_c(tmp_path, log=logs.append)
+    build_vehicle_c(tmp_path)
     assert "current" in logs[-1], logs
     (src / "ttbi_vehicle_c.c").write_text((src / "ttbi_vehicle_c.c").read_text() + "\n/* edited */\n")
-    build_vehicle_c(tmp_path, log=logs.append)
+    build_vehicle_c(tmp_path)
     assert "compiling" in logs[-1], logs
 
 
-def test_missing_compiler_skips_only_the_c_fmu(tmp_path, monkeypatch):
-    import master.cbuild as cb
+def test_missing_compiler_skips_only_the_c_fmu(tmp_path, monkeypatch, logs):
+    import master.fmi.cbuild as cb
     monkeypatch.setattr(cb.shutil, "which", lambda name: None)
     with pytest.raises(cb.CompilerNotFound, match="no C compiler found"):
         build_vehicle_c(tmp_path)
-    logs = []
-    assert cb.build_vehicle_c_if_possible(tmp_path, log=logs.append) == {}
+    assert cb.build_vehicle_c_if_possible(tmp_path) == {}
     assert "skipping vehicle_c.fmu: no C compiler found" in logs[0], logs
 
 

@@ -54,7 +54,7 @@ def test_set_overrides_a_scenario_value(slab_scenario, tmp_path, capsys):
 
 def test_apply_overrides_parses_toml_values_and_reports_bad_entries():
     from master.errors import ScenarioError
-    from master.scenario import apply_overrides
+    from master.scenario.load import apply_overrides
     d = apply_overrides({"run": {"name": "a"}}, ["run.name=b", "irregularity.n_terms=5", "deformation.pga_g=0.3",
                                                  "run.coupling=iqn-ils", "sweep.x_values=[0.1, 0.2]",
                                                  'bridge.track="girder"', "run.quiet=true",

@@ -3,14 +3,16 @@ import numpy as np
 import pytest
 
 from bridge_fmu.girder import GirderBridge, GirderParams
-from master.cosim import Exchange, FixedPoint, GaussSeidel, Jacobi, simulate
-from master.observers import Recorder
-from master.profiles import GridProfile
-from master.run import run
-from master.scenario import scenario_from_dict
-from master.slaves import ModelBridge, ModelVehicle
+from master.cosim.exchange import Exchange
+from master.cosim.algorithms import FixedPoint, GaussSeidel, Jacobi
+from master.cosim.loop import simulate
+from master.cosim.observers import Recorder
+from master.excitation.profiles import GridProfile
+from master.crossing import run
+from master.scenario.load import scenario_from_dict
+from master.fmi.slaves import ModelBridge, ModelVehicle
 from tests.references import sprung_mass_crossing
-from vehicle_fmu.models import build_vehicle
+from vehicle_fmu.factory import build_vehicle
 
 # Yang & Yau (1997) sprung-mass benchmark: 25 m beam, EI = 2.943e10 × 2.90, m = 2303 kg/m,
 # Mv = 5750 kg, kv = 1595 kN/m, v = 100 km/h

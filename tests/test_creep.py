@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from master.creep import (GirderCreep, adjusted_age, curvature_camber, cylinder_mean_strength,
+from master.excitation.creep import (GirderCreep, adjusted_age, curvature_camber, cylinder_mean_strength,
                           phi_mc1990, phi_mc2010)
 
 

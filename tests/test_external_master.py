@@ -15,12 +15,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from master.cbuild import sprung_mass_parameters
+from master.fmi.cbuild import sprung_mass_parameters
 from master.cli import main
 from master.errors import TtbiError
-from master.run import run
-from master.scenario import load_scenario, scenario_from_dict
-from master.ssp import export_ssp, run_ssp_libcosim
+from master.crossing import run
+from master.scenario.load import load_scenario, scenario_from_dict
+from master.studies.ssp import export_ssp, run_ssp_libcosim
 from tests.test_cosim import YY, yang_yau_scenario
 
 try:
@@ -86,10 +86,10 @@ def c_fmu(fmus):
 def test_libcosim_runs_the_exported_system_like_our_jacobi(tmp_path, fmus, c_fmu, vehicle):
     scn = (_jacobi(yang_yau_scenario(tmp_path)) if vehicle == "pythonfmu"
            else load_scenario(_c_scenario_toml(tmp_path, c_fmu)))
-    ours = run(scn, progress=False, log=lambda *a: None)
+    ours = run(scn, progress=False)
     assert ours.ok, ours.error
     n = ours.dataset.attrs["steps_done"]
-    ssp = export_ssp(scn, tmp_path / "yy.ssp", log=lambda *a: None)
+    ssp = export_ssp(scn, tmp_path / "yy.ssp")
     rec = run_ssp_libcosim(ssp, [("bridge", "span[1].mid_z"), ("vehicle", "car[1].az")], n,
                            scn.run.macro_step)
     mid, mid_lc = ours.dataset["mid_z"].values[:, 0], rec[:, 0]
@@ -107,7 +107,7 @@ def test_libcosim_runs_the_exported_system_like_our_jacobi(tmp_path, fmus, c_fmu
 
 def test_export_ssp_archive_is_valid_ssp_1_0(tmp_path, fmus):
     from fmpy.ssp.ssd import read_ssd
-    ssp = export_ssp(yang_yau_scenario(tmp_path), tmp_path / "yy.ssp", log=lambda *a: None)
+    ssp = export_ssp(yang_yau_scenario(tmp_path), tmp_path / "yy.ssp")
     with zipfile.ZipFile(ssp) as z:
         names = set(z.namelist())
     assert {"SystemStructure.ssd", "resources/vehicle.fmu", "resources/bridge.fmu",
@@ -152,7 +152,7 @@ def test_cli_export_ssp(tmp_path, fmus, c_fmu, capsys):
 
 
 def _bump_csv(path):
-    from master.profiles import bump_profile
+    from master.excitation.profiles import bump_profile
     p = bump_profile(8.0, 5.0, 0.002, dx=0.05)
     np.savetxt(path, np.column_stack([p.x, p.y_left, p.z_left]), delimiter=",",
                header="x,irr_y,irr_z", comments="")
@@ -178,15 +178,15 @@ def _yy_with_track(tmp_path, own_profile: bool):
 
 
 def test_vehicle_reads_its_own_track_profile_like_the_master_supplies_it(tmp_path, fmus):
-    a = run(_yy_with_track(tmp_path, own_profile=False), progress=False, log=lambda *x: None)
-    b = run(_yy_with_track(tmp_path, own_profile=True), progress=False, log=lambda *x: None)
+    a = run(_yy_with_track(tmp_path, own_profile=False), progress=False)
+    b = run(_yy_with_track(tmp_path, own_profile=True), progress=False)
     assert a.ok and b.ok, (a.error, b.error)
     za, zb = a.dataset["mid_z"].values[:, 0], b.dataset["mid_z"].values[:, 0]
     aa, ab = a.dataset["car_az"].values[:, 0], b.dataset["car_az"].values[:, 0]
     assert np.max(np.abs(za - zb)) <= 1e-12 * np.abs(za).max()
     assert np.max(np.abs(aa - ab)) <= 1e-9 * np.abs(aa).max()
     # the bump matters: it is not the smooth crossing
-    smooth = run(_jacobi(yang_yau_scenario(tmp_path)), progress=False, log=lambda *x: None)
+    smooth = run(_jacobi(yang_yau_scenario(tmp_path)), progress=False)
     assert np.abs(aa).max() > 2 * np.abs(smooth.dataset["car_az"].values).max()
 
 
@@ -196,10 +196,10 @@ def test_libcosim_with_the_irregularity_from_a_vehicle_parameter_file(tmp_path, 
     vehicle's parameter file; span mid-span history against our master within 1 % at
     the peak (same Jacobi algorithm and step)."""
     scn = _yy_with_track(tmp_path, own_profile=True)
-    ours = run(scn, progress=False, log=lambda *a: None)
+    ours = run(scn, progress=False)
     assert ours.ok, ours.error
     n = ours.dataset.attrs["steps_done"]
-    ssp = export_ssp(scn, tmp_path / "yy_bump.ssp", log=lambda *a: None)
+    ssp = export_ssp(scn, tmp_path / "yy_bump.ssp")
     rec = run_ssp_libcosim(ssp, [("bridge", "span[1].mid_z"), ("vehicle", "car[1].az")], n,
                            scn.run.macro_step)
     mid, mid_lc = ours.dataset["mid_z"].values[:, 0], rec[:, 0]

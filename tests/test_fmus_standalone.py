@@ -3,9 +3,9 @@ import numpy as np
 import pytest
 from fmpy.validation import validate_fmu
 
-from master.contract import check_bridge, check_vehicle
-from master.fmu import FmuInstance
-from master.slaves import FmuBridge, FmuVehicle
+from master.fmi.contract import check_bridge, check_vehicle
+from master.fmi.instance import FmuInstance
+from master.fmi.slaves import FmuBridge, FmuVehicle
 from tests.references import beam_frequency, fryba_moving_force
 
 pytestmark = pytest.mark.fmu

@@ -3,14 +3,16 @@ import numpy as np
 import pytest
 
 from bridge_fmu.slab import SlabParams, SlabTrackBridge
-from master.contract import check_bridge, check_vehicle
-from master.cosim import Exchange, FixedPoint, GaussSeidel, simulate
+from master.fmi.contract import check_bridge, check_vehicle
+from master.cosim.exchange import Exchange
+from master.cosim.algorithms import FixedPoint, GaussSeidel
+from master.cosim.loop import simulate
 from master.errors import CouplingError
-from master.fmu import FmuInstance
-from master.observers import Recorder
-from master.profiles import GridProfile, harmonic_profile
-from master.slaves import FmuBridge, FmuVehicle, ModelBridge, ModelVehicle
-from vehicle_fmu.models import build_vehicle
+from master.fmi.instance import FmuInstance
+from master.cosim.observers import Recorder
+from master.excitation.profiles import GridProfile, harmonic_profile
+from master.fmi.slaves import FmuBridge, FmuVehicle, ModelBridge, ModelVehicle
+from vehicle_fmu.factory import build_vehicle
 
 pytestmark = pytest.mark.fmu
 
@@ -90,22 +92,21 @@ def test_implicit_coupling_through_fmus_equals_the_monolithic_reference(fmus):
                                atol=1e-8 * np.abs(rec.rail[:, 1]).max())
 
 
-def test_run_keeps_the_wheels_on_the_modelled_slab_track(fmus, tmp_path):
+def test_run_keeps_the_wheels_on_the_modelled_slab_track(fmus, tmp_path, logs):
     """A free vibration that would take the front wheel off the exit approach is cut
     short with a warning (beyond, a rigid undeflected rail would meet the wheel with a
     step of its static deflection)."""
-    from master.run import run
-    from master.scenario import scenario_from_dict
+    from master.crossing import run
+    from master.scenario.load import scenario_from_dict
     scn = scenario_from_dict({
         "run": {"macro_step": 1e-3, "output_interval": 1e-3, "free_vibration": 5.0,
                 "coupling": "iqn-ils"},
         "vehicle": {"vehicle_type": "moving_loads", "n_cars": 1, "speed_kmh": 200.0, "x_front": 190.0},
         "bridge": {"n_spans": 1, "track": "slab", "bridge_start": 200.2,
                    "config": str(_short_approach(tmp_path))}}, tmp_path / "s.toml")
-    msgs = []
-    res = run(scn, progress=False, log=msgs.append)
+    res = run(scn, progress=False)
     assert res.ok, res.error
-    assert any("free vibration shortened" in m for m in msgs), msgs
+    assert any("free vibration shortened" in m for m in logs), logs
     x_front_end = float(res.dataset["wheel_x"].values[-1].max())
     end = 200.2 + 32.5 + 39.0
     assert x_front_end <= end and x_front_end > end - 1.0, x_front_end

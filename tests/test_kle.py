@@ -6,13 +6,13 @@ import numpy as np
 import pytest
 import scipy.linalg as sla
 
-from master.kle import (
+from master.excitation.kle import (
     _centrosymmetric_eigh, _leading_eigh, band_report, composite, irregularity_field,
     kle_from_samples, kle_from_spectrum,
 )
-from master.profiles import GridProfile
-from master.random_track import PAPER_BAND, Band, generate_samples
-from master.spectra import get_spectrum
+from master.excitation.profiles import GridProfile
+from master.excitation.random_track import PAPER_BAND, Band, generate_samples
+from master.excitation.spectra import get_spectrum
 
 GERMAN_V = get_spectrum("german_low", "vertical")
 GERMAN_A = get_spectrum("german_low", "alignment")

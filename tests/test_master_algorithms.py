@@ -2,10 +2,12 @@
 import numpy as np
 import pytest
 
-from master.cosim import Exchange, FixedPoint, GaussSeidel, Jacobi, simulate
+from master.cosim.exchange import Exchange
+from master.cosim.algorithms import FixedPoint, GaussSeidel, Jacobi
+from master.cosim.loop import simulate
 from master.errors import CouplingError
-from master.observers import Recorder
-from master.profiles import GridProfile
+from master.cosim.observers import Recorder
+from master.excitation.profiles import GridProfile
 
 
 class MockVehicle:

@@ -2,7 +2,7 @@
 statistics and the Gaussianity check."""
 import numpy as np
 
-from master.mcs import Welford, mcs_points, peak_statistics
+from master.uq.mcs import Welford, mcs_points, peak_statistics
 
 MU, VAR = 1.5, 4.5   # h = 1 + 2 x1 + 0.5 x2²: E = 1.5, Var = 4 + 0.5²·2
 
@@ -78,7 +78,7 @@ def test_peak_bootstrap_sees_the_bias_of_the_maximum_over_a_flat_std_history():
     upward (the maximum of 200 estimates with SE 1/√(2N) = 0.071: about +2.7 SE). The
     bootstrap sees a positive bias; the comparisons that avoid the maximum (at the reference's
     peak time, and the window RMS) are unbiased within their own standard errors."""
-    from master.mcs import peak_bootstrap
+    from master.uq.mcs import peak_bootstrap
     rng = np.random.default_rng(5)
     n, t = 100, 200
     x = rng.standard_normal((n, t))
@@ -102,7 +102,7 @@ def test_control_variate_moments_gain_with_correlation_and_cost_nothing_without(
     """cv_moments with a control g of known mean and variance: y = 2 + 1.5 g + small noise
     (ρ ≈ 0.995) gives mean and variance within 4 SE of the exact (2, 1.5² + 0.15²) with SEs
     a tenth of plain MCS; an independent g leaves the estimates at plain MCS quality."""
-    from master.mcs import cv_moments
+    from master.uq.mcs import cv_moments
     rng = np.random.default_rng(7)
     n, t = 400, 3
     g = rng.standard_normal((n, t))                 # exact mean 0, variance 1

@@ -6,7 +6,7 @@ from itertools import product
 import numpy as np
 import pytest
 
-from master.npem import (bivariate_design, design, envelope, gauss_hermite, gauss_hermite_physicists,
+from master.uq.npem import (bivariate_design, design, envelope, gauss_hermite, gauss_hermite_physicists,
                          max_response, moments, univariate_design)
 
 
@@ -150,7 +150,7 @@ def test_linear_design_is_exact_for_linear_responses_and_first_order_otherwise()
     """The n + 1-run linear design: mean h(0) and variance Σ a_k² of the secant slopes over one
     standard deviation — exact for h linear in ξ; for h = ξ² + ξ it is first order (secant
     slope 2 at δ = 1: variance 4 instead of 3, mean 0 instead of 1)."""
-    from master.npem import linear_design
+    from master.uq.npem import linear_design
     d = linear_design(4)
     assert d.points.shape == (5, 4) and np.array_equal(d.points[1:], np.eye(4))
     a = np.array([0.5, -2.0, 0.0, 3.0])

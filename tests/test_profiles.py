@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from master.profiles import GridProfile, bump_profile, harmonic_profile, read_profile_csv
+from master.excitation.profiles import GridProfile, bump_profile, harmonic_profile, read_profile_csv
 
 
 def test_evaluation_interpolates_each_rail_and_gives_speed_times_slope():
@@ -49,7 +49,7 @@ def test_bump_depth_and_file_round_trip(tmp_path):
 
 
 def test_wheel_irregularity_blocks_equal_pointwise_evaluation():
-    from master.profiles import WheelIrregularity
+    from master.excitation.profiles import WheelIrregularity
     rng = np.random.default_rng(3)
     p = GridProfile(-50.0, 0.2, *rng.standard_normal((4, 2000)))
     x0 = -np.repeat(np.arange(8) * 2.5, 2)

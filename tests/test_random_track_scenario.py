@@ -3,9 +3,10 @@ import numpy as np
 import pytest
 
 from master.errors import ScenarioError
-from master.irregularity import irregularity_report, random_track_profile
-from master.scenario import scenario_from_dict
-from master.spectra import get_spectrum
+from master.studies.irregularity_report import irregularity_report
+from master.excitation.irregularity import random_track_profile
+from master.scenario.load import scenario_from_dict
+from master.excitation.spectra import get_spectrum
 
 
 def _scn(tmp_path, **irr):
@@ -47,7 +48,7 @@ def test_bad_random_keys_are_all_reported(tmp_path):
 
 def test_irregularity_report_writes_plots_and_band_table(tmp_path):
     scn = _scn(tmp_path, components=["vertical"])
-    files = irregularity_report(scn, tmp_path / "out", n_samples=20, n_terms=40, log=lambda *a: None)
+    files = irregularity_report(scn, tmp_path / "out", n_samples=20, n_terms=40)
     assert [f.name for f in files] == ["irregularity_sample.png", "irregularity_psd_kle.png",
                                        "kle_band_report.csv"]
     rows = files[-1].read_text().splitlines()

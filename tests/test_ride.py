@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from master.ride import sperling_index, sperling_weight
+from master.results.ride import sperling_index, sperling_weight
 
 
 @pytest.mark.parametrize("direction", ["vertical", "lateral"])

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from bridge_fmu.slab import SlabParams
-from master.seismic import (G, PierModel, SyntheticMotion, linear_exact, load_elcentro,
+from master.excitation.seismic import (G, PierModel, SyntheticMotion, linear_exact, load_elcentro,
                             pier_residuals, simulate)
 
 

@@ -15,9 +15,10 @@ import pytest
 import scipy.linalg
 
 from bridge_fmu.girder import GirderBridge, GirderParams
-from bridge_fmu.mapping import rail_deformation, track_deformation_report
-from bridge_fmu.slab import (SlabParams, SlabParamsError, SlabTrackBridge, _rect_torsion,
-                             mode_report)
+from bridge_fmu.mapping import rail_deformation
+from bridge_fmu.slab import SlabParams, SlabParamsError, SlabTrackBridge, mode_report
+from bridge_fmu.slab import rect_torsion_constant as _rect_torsion
+from master.results.bridge_plots import track_deformation_report
 
 DEFAULT = SlabParams()
 
@@ -460,9 +461,9 @@ def test_bridge_fmu_defaults_to_the_slab_track_with_config_and_extra_monitors(fm
     """track left at its default ("slab"): the FMU's static response equals the in-process
     model's; [track]/[pier] config keys override the defaults; extra span monitors exist;
     an unknown config key fails at initialization naming the key."""
-    from master.contract import check_bridge
-    from master.fmu import FmuInstance
-    from master.slaves import FmuBridge
+    from master.fmi.contract import check_bridge
+    from master.fmi.instance import FmuInstance
+    from master.fmi.slaves import FmuBridge
     cfg = tmp_path / "bridge.toml"
     cfg.write_text("[track]\napproach_length = 13.0\n[pier]\nelements = 2\n")
     iface = check_bridge(fmus["bridge"])

@@ -5,12 +5,12 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from master.profiles import GridProfile
-from master.random_track import (
+from master.excitation.profiles import GridProfile
+from master.excitation.random_track import (
     PAPER_BAND, Band, FrequencyGrid, fft_samples, generate_samples, rails_from_components,
     random_profile, series_samples, track_grid, welch_psd,
 )
-from master.spectra import (
+from master.excitation.spectra import (
     CHINA_HSR_PARAMETERS, Spectrum, available_spectra, fra, german, get_spectrum,
 )
 

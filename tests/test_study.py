@@ -11,9 +11,12 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from master.npem import univariate_design, moments
-from master.scenario import ROOT, load_scenario
-from master.study import Sample, run_study
+from master.uq.executor import SERIAL, Execution
+from master.uq.npem import univariate_design, moments
+from master.paths import ROOT
+from master.scenario.load import load_scenario
+from master.uq.store import Sample
+from master.uq.study import run_study
 
 SMALL = ROOT / "scenarios" / "study_small.toml"
 T = np.linspace(0.0, 1.0, 21)
@@ -49,7 +52,7 @@ def flaky(scn, xi):
     return analytic(scn, xi)
 
 
-from master.mcs import mcs_points  # noqa: E402
+from master.uq.mcs import mcs_points  # noqa: E402
 _FAIL_ALWAYS = mcs_points(DIM, 20, 2026)[3]   # [study] seed of study_small.toml
 
 
@@ -59,8 +62,7 @@ def scn():
 
 
 def test_npem_study_matches_direct_combination(scn, tmp_path):
-    res = run_study(scn, "npem", out_dir=tmp_path, workers=0, fn=analytic, dim=DIM, progress=False,
-                    plots=False)
+    res = run_study(scn, "npem", out_dir=tmp_path, fn=analytic, dim=DIM, plots=False, execution=Execution(workers=0, progress=False))
     ds = xr.load_dataset(tmp_path / "npem" / "study.nc")
     d = univariate_design(DIM, 3)
     vals = np.array([analytic(scn, x).histories["mid_z"] for x in d.points])
@@ -70,22 +72,21 @@ def test_npem_study_matches_direct_combination(scn, tmp_path):
     assert ds.attrs["n_points"] == 2 * DIM + 1 and ds.attrs["n_failed"] == 0 and ds.attrs["status"] == "ok"
     assert res.failed == [] and len(list((tmp_path / "npem" / "samples").glob("*.npz"))) == 9
     # every sample records the code that computed it; the study counts them
-    from master.study import code_version
+    from master.uq.store import code_version
     v = code_version()
     assert v and json.loads(ds.attrs["code_versions"]) == {v: 9}
     assert Sample.from_npz(tmp_path / "npem" / "samples" / "000004.npz").code == v
 
 
-def test_failed_sample_retried_then_recorded(scn, tmp_path):
+def test_failed_sample_retried_then_recorded(scn, tmp_path, logs):
     _CALLS.clear()
-    logs = []
-    res = run_study(scn, "mcs", samples=20, out_dir=tmp_path, workers=0, fn=flaky, dim=DIM,
-                    progress=False, plots=False, log=logs.append)
+    res = run_study(scn, "mcs", samples=20, out_dir=tmp_path, fn=flaky, dim=DIM, plots=False, execution=Execution(workers=0, progress=False))
     st = res.dataset
     assert st.attrs["n_finished"] == 19 and st.attrs["n_failed"] == 1, st.attrs
     assert [f["index"] for f in res.failed] == [3] and "deliberate" in res.failed[0]["error"]
     rec = json.loads((tmp_path / "mcs" / "samples" / "000003.failed.json").read_text())
     assert rec["attempts"] == 2
+    assert any("sample 3 failed (attempt 1), retrying" in m for m in logs), logs
     assert scn.study.seed == 2026
     pts = mcs_points(DIM, 20, scn.study.seed)
     transient = [i for i in range(20) if pts[i, 0] > 0.5 and i != 3]
@@ -93,11 +94,9 @@ def test_failed_sample_retried_then_recorded(scn, tmp_path):
     assert st["samples_peak_mid_z"].shape == (19, 2)
     assert st.attrs["status"].startswith("incomplete")
     # a resume skips the recorded failure; --retry-failed runs it again (here: it works now)
-    again = run_study(scn, "mcs", samples=20, out_dir=tmp_path, workers=0, fn=analytic, dim=DIM,
-                      progress=False, plots=False, resume=True, log=logs.append)
+    again = run_study(scn, "mcs", samples=20, out_dir=tmp_path, fn=analytic, dim=DIM, plots=False, resume=True, execution=Execution(workers=0, progress=False))
     assert again.dataset.attrs["n_failed"] == 1
-    fixed = run_study(scn, "mcs", samples=20, out_dir=tmp_path, workers=0, fn=analytic, dim=DIM,
-                      progress=False, plots=False, resume=True, retry_failed=True, log=logs.append)
+    fixed = run_study(scn, "mcs", samples=20, out_dir=tmp_path, fn=analytic, dim=DIM, plots=False, resume=True, execution=Execution(workers=0, progress=False, retry_failed=True))
     assert fixed.dataset.attrs["n_finished"] == 20 and fixed.dataset.attrs["status"] == "ok"
 
 
@@ -111,7 +110,7 @@ def test_resume_refuses_an_edited_config_file(scn, tmp_path):
     cfg = tmp_path / "vehicle.toml"
     cfg.write_text('[ice3_3d]\nwheel_profile = "LM"\nrail_profile = "60kg"\n')
     s = replace(scn, vehicle=replace(scn.vehicle, config=str(cfg)))
-    kw = dict(samples=6, out_dir=tmp_path / "out", workers=0, fn=analytic, dim=DIM, progress=False,
+    kw = dict(samples=6, out_dir=tmp_path / "out", execution=SERIAL, fn=analytic, dim=DIM,
               plots=False)
     ds = run_study(s, "mcs", **kw).dataset
     assert json.loads(ds.attrs["configs"])["vehicle"]["ice3_3d"]["wheel_profile"] == "LM"
@@ -133,7 +132,7 @@ def test_mcs_study_extends_to_more_samples_of_the_same_seed(scn, tmp_path):
     from dataclasses import replace
 
     from master.errors import TtbiError
-    kw = dict(out_dir=tmp_path / "grow", workers=0, fn=analytic, dim=DIM, progress=False, plots=False)
+    kw = dict(out_dir=tmp_path / "grow", execution=SERIAL, fn=analytic, dim=DIM, plots=False)
     run_study(scn, "mcs", samples=6, **kw)
     files = sorted((tmp_path / "grow" / "mcs" / "samples").glob("*.npz"))
     stamps = [f.stat().st_mtime_ns for f in files]
@@ -152,17 +151,17 @@ def test_mcs_study_extends_to_more_samples_of_the_same_seed(scn, tmp_path):
 
 def _study_script(out, n):
     return ("import sys; sys.path.insert(0, %r)\n"
-            "from master.scenario import load_scenario\n"
-            "from master.study import run_study\n"
+            "from master.scenario.load import load_scenario\n"
+            "from master.uq.study import run_study\n"
+            "from master.uq.executor import SERIAL\n"
             "from tests.test_study import slow_analytic, DIM\n"
-            "run_study(load_scenario(%r), 'mcs', samples=%d, out_dir=%r, workers=0, fn=slow_analytic,"
-            " dim=DIM, progress=False, plots=False, resume=True)\n" % (str(ROOT), str(SMALL), n, str(out)))
+            "run_study(load_scenario(%r), 'mcs', samples=%d, out_dir=%r, execution=SERIAL, fn=slow_analytic,"
+            " dim=DIM, plots=False, resume=True)\n" % (str(ROOT), str(SMALL), n, str(out)))
 
 
 def test_resume_after_two_kills_is_identical(scn, tmp_path):
     n = 60
-    ref = run_study(scn, "mcs", samples=n, out_dir=tmp_path / "ref", workers=0, fn=analytic, dim=DIM,
-                    progress=False, plots=False).dataset
+    ref = run_study(scn, "mcs", samples=n, out_dir=tmp_path / "ref", fn=analytic, dim=DIM, plots=False, execution=Execution(workers=0, progress=False)).dataset
     out = tmp_path / "killed"
     samples = out / "mcs" / "samples"
     rng = np.random.default_rng(42)
@@ -179,35 +178,30 @@ def test_resume_after_two_kills_is_identical(scn, tmp_path):
         p.wait()
         done_before.append(len(list(samples.glob("*.npz"))))
     assert 0 < done_before[0] < done_before[1] < n, done_before
-    res = run_study(scn, "mcs", samples=n, out_dir=out, workers=0, fn=analytic, dim=DIM,
-                    progress=False, plots=False, resume=True).dataset
+    res = run_study(scn, "mcs", samples=n, out_dir=out, fn=analytic, dim=DIM, plots=False, resume=True, execution=Execution(workers=0, progress=False)).dataset
     assert res.attrs["last_session_computed"] == n - done_before[1]
     assert not list(samples.glob(".*.tmp-*"))
     for v in ref.data_vars:
         assert np.array_equal(ref[v].values, res[v].values, equal_nan=True), v
     with pytest.raises(Exception, match="resume"):
-        run_study(scn, "mcs", samples=n, out_dir=out, workers=0, fn=analytic, dim=DIM, progress=False)
+        run_study(scn, "mcs", samples=n, out_dir=out, fn=analytic, dim=DIM, execution=Execution(workers=0, progress=False))
     with pytest.raises(Exception, match="differs"):      # fewer samples (more extend: below)
-        run_study(scn, "mcs", samples=n - 1, out_dir=out, workers=0, fn=analytic, dim=DIM,
-                  progress=False, resume=True)
+        run_study(scn, "mcs", samples=n - 1, out_dir=out, fn=analytic, dim=DIM, resume=True, execution=Execution(workers=0, progress=False))
 
 
 def test_dask_two_workers_equals_serial(scn, tmp_path):
-    a = run_study(scn, "mcs", samples=30, out_dir=tmp_path / "s", workers=0, fn=analytic, dim=DIM,
-                  progress=False, plots=False).dataset
-    b = run_study(scn, "mcs", samples=30, out_dir=tmp_path / "d", workers=2, fn=analytic, dim=DIM,
-                  progress=False, plots=False).dataset
+    a = run_study(scn, "mcs", samples=30, out_dir=tmp_path / "s", fn=analytic, dim=DIM, plots=False, execution=Execution(workers=0, progress=False)).dataset
+    b = run_study(scn, "mcs", samples=30, out_dir=tmp_path / "d", fn=analytic, dim=DIM, plots=False, execution=Execution(workers=2, progress=False)).dataset
     assert b.attrs["last_session_workers"] == 2
     for v in a.data_vars:
         assert np.array_equal(a[v].values, b[v].values, equal_nan=True), v
 
 
 def test_track_profile_from_shipped_field_is_make_profile(scn):
-    from master.irregularity import random_field
-    from master.run import make_profile
-    from master.study import track_profile
+    from master.excitation.irregularity import random_field
+    from master.excitation.composite import make_profile
     xi = np.linspace(-1, 1, random_field(scn).dim)
-    a, b = make_profile(scn, xi), track_profile(scn, xi, random_field(scn))
+    a, b = make_profile(scn, xi), make_profile(scn, xi, random_field(scn))
     for k in ("x0", "dx", "z_left", "z_right", "y_left", "y_right"):
         assert np.array_equal(getattr(a, k), getattr(b, k)), k
 
@@ -215,7 +209,7 @@ def test_track_profile_from_shipped_field_is_make_profile(scn):
 @pytest.mark.fmu
 def test_end_to_end_npem_through_fmus(scn, tmp_path):
     """13 crossings (6 KLE variables) through the real FMUs, serial, reused instances."""
-    run_study(scn, "npem", out_dir=tmp_path, workers=0, progress=False)
+    run_study(scn, "npem", out_dir=tmp_path, execution=Execution(workers=0, progress=False))
     ds = xr.load_dataset(tmp_path / "npem" / "study.nc")
     assert ds.attrs["n_points"] == 13 and ds.attrs["n_failed"] == 0 and ds.attrs["status"] == "ok"
     mz = ds["peak_of_mean_mid_z"].values
@@ -227,7 +221,7 @@ def test_end_to_end_npem_through_fmus(scn, tmp_path):
     c = Sample.from_npz(tmp_path / "npem" / "samples" / "000000.npz")
     import pickle
 
-    from master.study import crossing
+    from master.uq.study import crossing
     again = crossing(scn, np.zeros(6), field=pickle.loads((tmp_path / "npem" / "field.pkl").read_bytes()))
     assert np.array_equal(c.histories["mid_z"], again.histories["mid_z"])
     print(f"\nNPEM (13 runs): peak mean |mid_z| {1e3 * mz} mm, peak std {1e3 * sz} mm, "
@@ -252,9 +246,8 @@ def test_status_reports_progress_and_interim_monte_carlo_estimates(scn, tmp_path
     """``study_status`` reads a study folder only: on a finished 40-sample MCS its interim
     estimates are the study's own mean and standard deviation at the peak; with samples removed
     (a stopped study) it counts what is left; a folder without a study is a clear error."""
-    from master.study import study_status
-    ds = run_study(scn, "mcs", samples=40, out_dir=tmp_path, workers=0, fn=analytic, dim=DIM,
-                   progress=False, plots=False).dataset
+    from master.uq.study import study_status
+    ds = run_study(scn, "mcs", samples=40, out_dir=tmp_path, fn=analytic, dim=DIM, plots=False, execution=Execution(workers=0, progress=False)).dataset
     st = study_status(scn, "mcs", tmp_path)
     assert (st["done"], st["failed"], st["n_points"]) == (40, 0, 40) and st["eta_h"] == 0.0
     comp, pm, se_m, ps, se_s = st["interim"]["mid_z"]
@@ -282,10 +275,9 @@ def test_running_peaks_end_at_the_study_and_the_convergence_plots(scn, tmp_path,
     NPEM study in the same root; --plot alone is refused."""
     from master.cli import main
     from master.errors import TtbiError
-    from master.mcs import running_peaks
-    mcs = run_study(scn, "mcs", samples=25, out_dir=tmp_path, workers=0, fn=analytic, dim=DIM,
-                    progress=False, plots=False).dataset
-    run_study(scn, "npem", out_dir=tmp_path, workers=0, fn=analytic, dim=DIM, progress=False, plots=False)
+    from master.uq.mcs import running_peaks
+    mcs = run_study(scn, "mcs", samples=25, out_dir=tmp_path, fn=analytic, dim=DIM, plots=False, execution=Execution(workers=0, progress=False)).dataset
+    run_study(scn, "npem", out_dir=tmp_path, fn=analytic, dim=DIM, plots=False, execution=Execution(workers=0, progress=False))
     for k in (1, 2):
         r = running_peaks(tmp_path / "mcs", "mid_z", k)
         assert list(r["n"]) == list(range(1, 26)) and np.isnan(r["peak_std"][0])
@@ -307,11 +299,10 @@ def test_load_histories_reads_each_sample_once_and_equals_load_history(scn, tmp_
     """Several history components in one pass over the sample files: each file opened once
     for all requests, each value equal to the one-request load_history, duplicates merged,
     n_max honoured, and a wrong component still a clear error."""
-    from master import study as st
+    from master.uq import study as st
     from master.errors import TtbiError
-    from master.mcs import load_histories, load_history
-    run_study(scn, "mcs", samples=12, out_dir=tmp_path, workers=0, fn=analytic, dim=DIM,
-              progress=False, plots=False)
+    from master.uq.mcs import load_histories, load_history
+    run_study(scn, "mcs", samples=12, out_dir=tmp_path, fn=analytic, dim=DIM, plots=False, execution=Execution(workers=0, progress=False))
     folder = tmp_path / "mcs"
     want = [("mid_z", 1), ("mid_z", 2), ("mid_z", 1)]
     one = {r: load_history(folder, *r) for r in want}
@@ -334,12 +325,10 @@ def test_paper_report_compares_the_standard_deviations_three_ways(scn, tmp_path)
     """With an NPEM study and stored MCS samples under paper_3_1/, the report tabulates the
     std comparison (peaks, at the NPEM peak time, window RMS) from the samples stored so far,
     also before the MCS has finished (no mcs/study.nc yet), and draws the convergence."""
-    from master.paper_report import write_report
+    from master.studies.paper_report import write_report
     root = tmp_path / "out"
-    run_study(scn, "npem", out_dir=root / "paper_3_1", workers=0, fn=analytic, dim=DIM, progress=False,
-              plots=False)
-    run_study(scn, "mcs", samples=30, out_dir=root / "paper_3_1", workers=0, fn=analytic, dim=DIM,
-              progress=False, plots=False)
+    run_study(scn, "npem", out_dir=root / "paper_3_1", fn=analytic, dim=DIM, plots=False, execution=Execution(workers=0, progress=False))
+    run_study(scn, "mcs", samples=30, out_dir=root / "paper_3_1", fn=analytic, dim=DIM, plots=False, execution=Execution(workers=0, progress=False))
     (root / "paper_3_1" / "mcs" / "study.nc").unlink()      # as while the MCS is still running
     (root / "paper_3_1" / "mcs" / "samples" / "000029.npz").unlink()
     text = write_report(root).read_text()
@@ -353,7 +342,7 @@ def test_paper_report_compares_the_standard_deviations_three_ways(scn, tmp_path)
     assert cv.count("%") == 5 and cv.count("±") == 3, cv
     # the §3.1 table's control-variate columns: the peak std equal to the cv table's, and the
     # issue's criteria stated against both estimates
-    from master.mcs import npem_control_variate
+    from master.uq.mcs import npem_control_variate
     c = npem_control_variate(root / "paper_3_1" / "npem", root / "paper_3_1" / "mcs", "mid_z", 2)
     row = next(line for line in text.splitlines() if line.startswith("| peak std (mm) |")).split("|")
     assert row[8].strip().startswith(f"{1e3 * c['std_cv'].max():.5f} ± "), row
@@ -378,11 +367,10 @@ def test_npem_control_variate_measures_the_univariate_error(scn, tmp_path, fn):
     for ``analytic`` it recovers the variance the univariate reduction misses, Var(0.05 ξ2 ξ3)
     = 0.0025 (× sin²(2πt) resp. × t²), within 4 of its standard errors, which are a fraction of
     the raw Monte Carlo standard error of the variance."""
-    from master.mcs import npem_control_variate
+    from master.uq.mcs import npem_control_variate
     n = 200
     for method in ("npem", "mcs"):
-        run_study(scn, method, samples=n, out_dir=tmp_path, workers=0, fn=fn, dim=DIM, progress=False,
-                  plots=False)
+        run_study(scn, method, samples=n, out_dir=tmp_path, fn=fn, dim=DIM, plots=False, execution=Execution(workers=0, progress=False))
     mcs = xr.load_dataset(tmp_path / "mcs" / "study.nc")
     for k, shape in ((1, np.sin(2 * np.pi * T) ** 2), (2, T ** 2)):
         c = npem_control_variate(tmp_path / "npem", tmp_path / "mcs", "mid_z", k)

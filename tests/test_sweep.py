@@ -5,10 +5,13 @@ import tomllib
 import numpy as np
 import pytest
 
+from master.uq.executor import Execution
 from master.errors import ScenarioError
-from master.scenario import ROOT, scenario_from_dict
-from master.study import close_instances, crossing, run_study
-from master.sweep import grid, point_scenario, run_sweep
+from master.paths import ROOT
+from master.scenario.load import scenario_from_dict
+from master.fmi.pool import POOL
+from master.uq.study import crossing, run_study
+from master.studies.sweep import grid, point_scenario, run_sweep
 
 SMALL = ROOT / "scenarios" / "study_small.toml"
 
@@ -62,9 +65,9 @@ def test_points_replace_the_keys():
 @pytest.mark.fmu
 def test_centre_sweep_equals_the_single_crossings_and_resumes(tmp_path):
     scn = _small(x="vehicle.speed_kmh", x_values=[160.0, 240.0], statistic="centre")
-    res = run_sweep(scn, out_dir=tmp_path, workers=0, progress=False, log=lambda *a: None)
+    res = run_sweep(scn, out_dir=tmp_path, execution=Execution(workers=0, progress=False))
     assert res.failed == [] and (res.folder / "sweep.png").is_file()
-    from master.irregularity import random_field
+    from master.excitation.irregularity import random_field
     field = random_field(scn)
     try:
         for j, (_, a) in enumerate(grid(scn)):
@@ -72,14 +75,13 @@ def test_centre_sweep_equals_the_single_crossings_and_resumes(tmp_path):
             for q in ("car_az", "mid_az", "mid_ay"):
                 assert res.dataset[f"max_{q}"].values[0, j] == np.max(np.abs(s.histories[q][:, 0])), q
     finally:
-        close_instances()   # PythonFMU instances must not be left to interpreter shutdown
+        POOL.close()   # PythonFMU instances must not be left to interpreter shutdown
     # the faster crossing excites the span more (below the first resonance, v < f1 L)
     assert res.dataset["max_mid_az"].values[0, 1] > res.dataset["max_mid_az"].values[0, 0]
     with pytest.raises(Exception, match="--resume"):
-        run_sweep(scn, out_dir=tmp_path, workers=0, progress=False, log=lambda *a: None)
+        run_sweep(scn, out_dir=tmp_path, execution=Execution(workers=0, progress=False))
     stamp = [p.stat().st_mtime_ns for p in sorted((res.folder / "samples").glob("*.npz"))]
-    again = run_sweep(scn, out_dir=tmp_path, workers=0, progress=False, resume=True,
-                      log=lambda *a: None)
+    again = run_sweep(scn, out_dir=tmp_path, resume=True, execution=Execution(workers=0, progress=False))
     assert [p.stat().st_mtime_ns for p in sorted((res.folder / "samples").glob("*.npz"))] == stamp
     np.testing.assert_array_equal(again.dataset["max_mid_az"].values, res.dataset["max_mid_az"].values)
 
@@ -87,11 +89,10 @@ def test_centre_sweep_equals_the_single_crossings_and_resumes(tmp_path):
 @pytest.mark.fmu
 def test_npem_sweep_reports_the_studies_max_response(tmp_path):
     scn = _small(x="vehicle.speed_kmh", x_values=[180.0, 220.0])
-    res = run_sweep(scn, out_dir=tmp_path / "sw", workers=0, progress=False, log=lambda *a: None)
+    res = run_sweep(scn, out_dir=tmp_path / "sw", execution=Execution(workers=0, progress=False))
     assert res.failed == []
     for j, (_, a) in enumerate(grid(scn)):
-        one = run_study(point_scenario(scn, a), "npem", out_dir=tmp_path / f"single{j}", workers=0,
-                        progress=False, plots=False, log=lambda *a: None).dataset
+        one = run_study(point_scenario(scn, a), "npem", out_dir=tmp_path / f"single{j}", plots=False, execution=Execution(workers=0, progress=False)).dataset
         assert one.attrs["n_finished"] == 5
         for q, ax, k in (("car_az", "car", 1), ("mid_az", "span", 1), ("mid_ay", "span", 1)):
             want = float(one[f"max_response_{q}"].sel({ax: k}))
@@ -106,19 +107,17 @@ def test_mcs_sweep_reports_the_monte_carlo_studies_max_response(tmp_path):
     max |μ ± 3σ| the sweep reports, equal to the same study run alone; the report states the
     samples per point and the standard error they give."""
     from dataclasses import replace
-    from master.paper_report import write_report
+    from master.studies.paper_report import write_report
     scn = _small(x="vehicle.speed_kmh", x_values=[180.0, 220.0], statistic="mcs")
     scn = replace(scn, study=replace(scn.study, samples=3),
                   run=replace(scn.run, name="paper_creep_speed"))
-    res = run_sweep(scn, out_dir=tmp_path / "paper_creep_speed", workers=0, progress=False,
-                    log=lambda *a: None)
+    res = run_sweep(scn, out_dir=tmp_path / "paper_creep_speed", execution=Execution(workers=0, progress=False))
     assert res.failed == [] and res.dataset.attrs["samples_per_point"] == 3
     # common random numbers: every point drew the same samples
     drawn = [np.load(f) for f in sorted((tmp_path / "paper_creep_speed").rglob("mcs/points.npy"))]
     assert len(drawn) == 2 and drawn[0].shape == (3, scn.irregularity.n_terms * 2)
     assert np.array_equal(drawn[0], drawn[1])
-    one = run_study(point_scenario(scn, grid(scn)[1][1]), "mcs", out_dir=tmp_path / "single", workers=0,
-                    progress=False, plots=False, log=lambda *a: None).dataset
+    one = run_study(point_scenario(scn, grid(scn)[1][1]), "mcs", out_dir=tmp_path / "single", plots=False, execution=Execution(workers=0, progress=False)).dataset
     assert one.attrs["n_finished"] == 3
     for q, ax in (("car_az", "car"), ("mid_az", "span")):
         want = float(one[f"max_response_{q}"].sel({ax: 1}))
@@ -130,12 +129,11 @@ def test_mcs_sweep_reports_the_monte_carlo_studies_max_response(tmp_path):
 
 @pytest.mark.fmu
 def test_paper_report_lists_what_is_missing_and_tabulates_a_sweep(tmp_path):
-    from master.paper_report import write_report
+    from master.studies.paper_report import write_report
     scn = _small(x="deformation.camber", x_values=[0.0, 0.01], statistic="centre")
     from dataclasses import replace
     scn = replace(scn, run=replace(scn.run, name="paper_creep_speed"))
-    run_sweep(scn, out_dir=tmp_path / "paper_creep_speed", workers=0, progress=False,
-              log=lambda *a: None)
+    run_sweep(scn, out_dir=tmp_path / "paper_creep_speed", execution=Execution(workers=0, progress=False))
     text = write_report(tmp_path).read_text()
     assert "Not run yet: `ttbi study scenarios/paper_3_1.toml`" in text
     assert "Not run yet: `ttbi sweep scenarios/paper_pga_speed_sweep.toml`" in text
@@ -150,9 +148,9 @@ def test_report_names_the_wheel_rail_contact_of_each_result():
 
     import xarray as xr
 
-    from master.paper_report import _vehicle_label
-    from master.scenario import load_scenario
-    from master.study import config_record
+    from master.studies.paper_report import _vehicle_label
+    from master.scenario.load import load_scenario
+    from master.uq.study import config_record
     for path, want in ((ROOT / "scenarios" / "paper_3_1.toml", "equivalent cone"),
                        (ROOT / "scenarios" / "paper_pga_speed_sweep.toml", "LM on 60kg, elastic profile contact")):
         scn = load_scenario(path)
@@ -183,19 +181,17 @@ def test_cv_sweep_matches_the_npem_of_every_point_and_shares_its_control(tmp_pat
     from dataclasses import replace
 
     from master.errors import TtbiError
-    from master.sweep import control_folder, control_scenario
+    from master.studies.sweep import control_folder, control_scenario
     scn = _small(x="bridge.damping_ratio", x_values=[0.02, 0.05], statistic="cv", control=control)
     scn = replace(scn, study=replace(scn.study, samples=6))
     assert scn.bridge.damping_ratio == 0.03
-    res = run_sweep(scn, out_dir=tmp_path / "a", workers=0, progress=False, log=lambda *a: None)
+    res = run_sweep(scn, out_dir=tmp_path / "a", execution=Execution(workers=0, progress=False))
     assert res.failed == [] and res.dataset.attrs["samples_per_point"] == 6
     try:
         for j, (_, a) in enumerate(grid(scn)):
-            one = run_study(point_scenario(scn, a), "npem", out_dir=tmp_path / f"single{j}", workers=0,
-                            progress=False, plots=False, log=lambda *a: None).dataset
+            one = run_study(point_scenario(scn, a), "npem", out_dir=tmp_path / f"single{j}", plots=False, execution=Execution(workers=0, progress=False)).dataset
             mcs = run_study(point_scenario(scn, a), "mcs", out_dir=res.folder / "points" /
-                            f"damping_ratio_{a['bridge.damping_ratio']:g}", workers=0, progress=False,
-                            plots=False, resume=True, log=lambda *a: None).dataset
+                            f"damping_ratio_{a['bridge.damping_ratio']:g}", plots=False, resume=True, execution=Execution(workers=0, progress=False)).dataset
             for q, ax in (("car_az", "car"), ("mid_az", "span")):
                 want = float(one[f"max_response_{q}"].sel({ax: 1}))
                 got, se = res.dataset[f"max_{q}"].values[0, j], res.dataset[f"se_max_{q}"].values[0, j]
@@ -203,8 +199,8 @@ def test_cv_sweep_matches_the_npem_of_every_point_and_shares_its_control(tmp_pat
                 plain = float(mcs[f"peak_of_std_{q}"].sel({ax: 1})) * np.sqrt(1 / 6 + 4.5 / 5)
                 assert se < 0.1 * plain, (q, se, plain)   # >= 100x fewer samples for that SE
     finally:
-        close_instances()
-    from master.sweep import sweep_status
+        POOL.close()
+    from master.studies.sweep import sweep_status
     st = sweep_status(scn, out_dir=tmp_path / "a")
     assert st["rows"] == [("control", runs, 0, runs), ("damping_ratio=0.02", 6, 0, 6),
                           ("damping_ratio=0.05", 6, 0, 6)]
@@ -214,19 +210,18 @@ def test_cv_sweep_matches_the_npem_of_every_point_and_shares_its_control(tmp_pat
     assert len(stamp) == runs
     other = replace(scn, run=replace(scn.run, name="another_sweep"), sweep=replace(scn.sweep, x_values=[0.04]))
     assert control_folder(other, tmp_path / "b", control_scenario(other, {})) == cfold
-    again = run_sweep(other, out_dir=tmp_path / "b", workers=0, progress=False, log=lambda *a: None)
+    again = run_sweep(other, out_dir=tmp_path / "b", execution=Execution(workers=0, progress=False))
     assert again.failed == []
     assert [f.stat().st_mtime_ns for f in sorted((cfold / "npem" / "samples").glob("*.npz"))] == stamp
     with pytest.raises(TtbiError, match="changes the crossing's duration"):
-        run_sweep(replace(scn, sweep=replace(scn.sweep, x="vehicle.speed_kmh", x_values=[180.0])),
-                  out_dir=tmp_path / "c", workers=0, progress=False, log=lambda *a: None)
+        run_sweep(replace(scn, sweep=replace(scn.sweep, x="vehicle.speed_kmh", x_values=[180.0])), out_dir=tmp_path / "c", execution=Execution(workers=0, progress=False))
 
 
 def test_planned_crossings_are_announced():
     """The sweep says how many crossings it will run before it starts (e.g. the cv statistic
     with the scenario's 1000 MCS samples per point instead of --set study.samples=10)."""
-    from master.scenario import load_scenario
-    from master.sweep import planned_crossings
+    from master.scenario.load import load_scenario
+    from master.studies.sweep import planned_crossings
     scn = load_scenario(ROOT / "scenarios" / "paper_pga_speed_sweep.toml")
     assert planned_crossings(scn, "centre", 130) == "sweep: 20 points x 1 crossing = 20 crossings"
     assert planned_crossings(scn, "npem", 130).endswith("= 5220 crossings")

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from master.errors import ScenarioError
-from master.scenario import ROOT, load_scenario, scenario_from_dict
+from master.paths import ROOT
+from master.scenario.load import load_scenario, scenario_from_dict
 
 SCN = ROOT / "scenarios" / "creep_seismic.toml"
 
@@ -42,8 +43,8 @@ def test_profile_carries_camber_and_pier_offsets():
     """8 mm camber per span and given pier offsets: the rail follows the girder (the track layers
     are soft against it), so the rail z peaks at 8 mm at mid-span and the rail y equals the
     offsets over the piers; the second call is served from the cache."""
-    from master import track_deformation as td
-    from master.run import make_profile
+    from master.excitation import track_deformation as td
+    from master.excitation.composite import make_profile
     offs = [0.002, -0.001, 0.0005, 0.003]
     s = _scn(camber=0.008, pier_offsets=offs)
     p = make_profile(s)
@@ -63,10 +64,10 @@ def test_profile_carries_camber_and_pier_offsets():
 
 
 def test_added_to_a_random_track_on_its_grid():
-    from master.run import _irregularity_profile, make_profile
+    from master.excitation.composite import irregularity_profile, make_profile
     s = _scn(camber=0.008)
     s = replace(s, irregularity=replace(s.irregularity, type="random", seed=3))
-    base = _irregularity_profile(s)
+    base = irregularity_profile(s)
     total = make_profile(s)
     assert (total.x0, total.dx, total.n) == (base.x0, base.dx, base.n)
     diff = total.z_left - base.z_left
@@ -79,8 +80,8 @@ def test_kle_track_at_xi_zero_keeps_its_grid():
     """The deformation is added on the KLE track's grid also at xi = 0 (NPEM's centre
     point), so the profile is continuous in xi: xi = 0 and xi = 1e-9 e1 agree to 1e-9
     of the camber at the wheels."""
-    from master.irregularity import random_field
-    from master.run import make_profile
+    from master.excitation.irregularity import random_field
+    from master.excitation.composite import make_profile
     s = _scn(camber=0.008)
     s = replace(s, irregularity=replace(s.irregularity, type="kle", n_terms=2))
     field = random_field(s)
@@ -94,8 +95,8 @@ def test_kle_track_at_xi_zero_keeps_its_grid():
 
 
 def test_creep_model_and_offsets_file(tmp_path: Path):
-    from master.creep import GirderCreep
-    from master.track_deformation import camber_of, seismic_of
+    from master.excitation.creep import GirderCreep
+    from master.excitation.track_deformation import camber_of, seismic_of
     s = _scn(creep_model="mc2010")
     assert camber_of(s) == pytest.approx(float(GirderCreep().creep_camber("mc2010")), rel=1e-12)
     f = tmp_path / "piers.csv"
@@ -121,7 +122,7 @@ def test_cli_writes_profiles_and_plots(tmp_path: Path):
 
 
 def _crossing(scn):
-    from master.monolithic import reference_run
+    from master.reference import reference_run
     ds = reference_run(scn, algorithm="gauss-seidel")
     return {k: float(ds[k].max()) for k in ("peak_car_az", "peak_car_ay", "peak_mid_az",
                                             "peak_mid_ay", "peak_mid_z")}
@@ -157,8 +158,8 @@ def test_crossing_ice3_3d_creep_and_seismic():
 def test_bearing_offsets_move_the_rail_at_the_girder_ends(tmp_path):
     """A residual lateral offset of a girder end on its bearing (scenario key) reaches the
     rail there, on top of the (here zero) pier-top residuals."""
-    from master.scenario import scenario_from_dict
-    from master.track_deformation import rail_deformation_for
+    from master.scenario.load import scenario_from_dict
+    from master.excitation.track_deformation import rail_deformation_for
     scn = scenario_from_dict({"bridge": {"n_spans": 2, "track": "slab", "bridge_start": 200.2},
                               "deformation": {"bearing_offsets": [[0.0, 0.002], [0.0, 0.0]]}},
                              tmp_path / "s.toml")
@@ -175,7 +176,7 @@ def test_bearing_offsets_move_the_rail_at_the_girder_ends(tmp_path):
 
 
 def test_camber_per_span(tmp_path):
-    from master.track_deformation import rail_deformation_for
+    from master.excitation.track_deformation import rail_deformation_for
     scn = scenario_from_dict({"bridge": {"n_spans": 2, "track": "slab", "bridge_start": 200.2},
                               "deformation": {"camber_per_span": [0.008, 0.004]}}, tmp_path / "s.toml")
     r = rail_deformation_for(scn, np.array([200.2 + 16.25, 200.2 + 32.5 + 16.25]))

@@ -1,4 +1,4 @@
-"""Tests of the 3D ICE-3 train (vehicle_fmu.vehicle3d, vehicle_fmu.contact), rigid track."""
+"""Tests of the 3D ICE-3 train (vehicle_fmu.ice3, vehicle_fmu.contact), rigid track."""
 
 import math
 
@@ -6,10 +6,11 @@ import numpy as np
 import pytest
 
 from vehicle_fmu.contact import EquivalentGeometry, contact_forces, hertz_constant_lm
-from vehicle_fmu.models import VehicleConfigError, build_vehicle
+from vehicle_fmu.base import VehicleConfigError
+from vehicle_fmu.factory import build_vehicle
 from vehicle_fmu.trains import G
-from vehicle_fmu.vehicle3d import (BODY, BOGIE0, BOGIE1, NDOF, WS0, CarParams, Ice3Train3D,
-                                   car_matrices)
+from vehicle_fmu.ice3 import (BODY, BOGIE0, BOGIE1, NDOF, WS0, CarParams, Ice3Train3D,
+                              car_matrices)
 
 Y, Z, TH, PHI, PSI = 0, 1, 2, 3, 4  # body DOF offsets
 WY, WZ, WTH, WPSI = 0, 1, 2, 3  # wheelset DOF offsets
@@ -409,7 +410,7 @@ def test_linear_stability_against_closed_forms():
 def test_yaw_dampers_geometry_and_maxwell():
     """Yaw-damper rows strain none of the rigid motions y, z, roll, yaw; the discrete Maxwell law
     of the step matches the exact response to a harmonic elongation (trapezoidal, O(h²))."""
-    from vehicle_fmu.vehicle3d import maxwell_impedance, yaw_dampers
+    from vehicle_fmu.ice3 import maxwell_impedance, yaw_dampers
     p = CarParams.of("trailer")
     Bd = yaw_dampers(p)
     assert Bd.shape == (4, NDOF) and yaw_dampers(CarParams.table4("trailer")).shape == (0, NDOF)

@@ -1,10 +1,11 @@
-"""Unit tests of the pure vehicle models (vehicle_fmu.trains, vehicle_fmu.models)."""
+"""Unit tests of the pure vehicle models (vehicle_fmu.trains, base, models, factory)."""
 
 import numpy as np
 import pytest
 
-from vehicle_fmu.models import (INPUT_ROWS, MovingLoads, SprungMass, VehicleConfigError,
-                                build_vehicle, ice3_sprung_mass_defaults)
+from vehicle_fmu.base import INPUT_ROWS, VehicleConfigError
+from vehicle_fmu.factory import build_vehicle
+from vehicle_fmu.models import MovingLoads, SprungMass, ice3_sprung_mass_defaults
 from vehicle_fmu.trains import G, TRAIN_NAMES, get_train
 
 # ---------------------------------------------------------------------------------------------

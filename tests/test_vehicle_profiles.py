@@ -11,10 +11,11 @@ import pytest
 from tests.test_vehicle3d import offset_run, power_balance, state_restore_check, zero_inputs
 from vehicle_fmu.contact import ContactParams, contact_forces
 from vehicle_fmu.hertz import kalker_coefficients
-from vehicle_fmu.models import VehicleConfigError, build_vehicle
+from vehicle_fmu.base import VehicleConfigError
+from vehicle_fmu.factory import build_vehicle
 from vehicle_fmu.tangential import creep_forces
 from vehicle_fmu.trains import G
-from vehicle_fmu.vehicle3d import CarParams, Ice3Train3D, profile_geometry
+from vehicle_fmu.ice3 import CarParams, Ice3Train3D, profile_geometry
 
 
 @pytest.fixture(scope="module")
@@ -233,8 +234,8 @@ def test_config_keys_and_errors(tmp_path):
 def test_one_car_scenario_with_a_csv_wheel_profile_through_the_fmus(tmp_path, fmus):
     """A 1-car ice3_3d scenario over one span through both FMUs, the wheel profile a CSV given
     relative to the vehicle config (resolved by the vehicle FMU); static wheel loads kept."""
-    from master.run import run
-    from master.scenario import scenario_from_dict
+    from master.crossing import run
+    from master.scenario.load import scenario_from_dict
     from vehicle_fmu.profiles import s1002 as s1002_profile
     prof = s1002_profile()
     sub = tmp_path / "profiles"
@@ -361,7 +362,8 @@ def test_shipped_lm_60kg_vehicle_config_loads_through_set():
     """scenarios/vehicles/lm_60kg.toml, given by ``--set vehicle.config=...`` relative to the
     scenario file, resolves and builds the profile-contact ICE-3 (elastic, LM on 60 kg/m)."""
     import tomllib
-    from master.scenario import ROOT, load_scenario
+    from master.paths import ROOT
+    from master.scenario.load import load_scenario
     scn = load_scenario(ROOT / "scenarios" / "paper_3_1.toml", ["vehicle.config=vehicles/lm_60kg.toml"])
     cfg = tomllib.loads(open(scn.vehicle.config).read())
     m = build_vehicle("ice3_3d", 1, 200 / 3.6, 0.0, cfg)

@@ -6,12 +6,13 @@ import math
 import numpy as np
 import pytest
 
+from master.results.contact_plots import contact_geometry_main
 from vehicle_fmu import profiles as P
 from vehicle_fmu.contact import ContactParams, contact_forces
 from vehicle_fmu.hertz import (KALKER_NAMES, combined_modulus, hertz_ellipse, kalker_coefficients,
                                kalker_table)
 from vehicle_fmu.tangential import CREEP_MODELS, creep_forces, fastsim, kalker_linear
-from vehicle_fmu.wheelrail_geometry import ProfileGeometry, TrackContact, contact_geometry_main
+from vehicle_fmu.wheelrail_geometry import ProfileGeometry, TrackContact
 
 MM = 1e-3
 A_, B_, N_, G_, NU_, MU_ = 6e-3, 4e-3, 7e4, 8e10, 0.28, 0.3   # a typical wheel-rail patch
@@ -400,7 +401,7 @@ def test_elastic_contact_removes_the_s1002_uic60_contact_point_jump():
     approach under the trailer's 71.6 kN: 35.8 µm) no step over |y| <= 3 mm exceeds 30 µm
     (measured 20.7 µm, the LM's smooth tread has 27 µm), the tables stay left/right symmetric, and
     EN 15302's conicity (rigid by definition) is the same number as the rigid geometry's."""
-    from vehicle_fmu.vehicle3d import CarParams, profile_geometry
+    from vehicle_fmu.ice3 import CarParams, profile_geometry
     load = CarParams.of("trailer").wheel_load
     rigid = ProfileGeometry("S1002", "UIC60", centred_radius=True, y_max=4 * MM)
     el = ProfileGeometry("S1002", "UIC60", centred_radius=True, y_max=4 * MM,
@@ -428,7 +429,7 @@ def test_elastic_contact_bad_input():
         ProfileGeometry("S1002", "UIC60", y_max=2 * MM, penetration=1e-5, elastic_load=7e4)
     with pytest.raises(P.ProfileError, match="two_point"):
         ProfileGeometry("S1002", "UIC60", y_max=2 * MM, penetration=1e-5, two_point=True)
-    from vehicle_fmu.vehicle3d import profile_geometry
+    from vehicle_fmu.ice3 import profile_geometry
     with pytest.raises(P.ProfileError, match="contact"):
         profile_geometry("S1002", "UIC60", contact="soft")
     with pytest.raises(P.ProfileError, match="wheel_load"):

@@ -44,7 +44,7 @@ C11 = 4.12, C22 = 3.67, C23 = 1.47, C33 = 1.19 (Kalker 1990, Table E3 row a/b = 
 match CONTACT's ``linrol`` entry for entry); the ICE-3 ellipse from
 Hertz is a/b ≈ 1.33, see :func:`cone_ellipse`, whose C11/C22 are ~5–10 % higher: a known
 approximation). With the ICE 3 trailer's 71.6 kN: a = 6.45 mm, b = 4.85 mm, f11 = 1.02e7 N,
-f22 = 9.10e6 N (the stability table is in the vehicle3d module doc). The semi-axes scale with the load, a b ∝ N^(2/3),
+f22 = 9.10e6 N (the stability table is in the vehicle_fmu.ice3 package doc). The semi-axes scale with the load, a b ∝ N^(2/3),
 so f11, f22 ∝ N^(2/3), f23 ∝ N, f33 ∝ N^(4/3) about the reference load N0.
 
 Saturation, Shen, Hedrick & Elkins, "A comparison of alternative creep force models for rail
@@ -77,7 +77,7 @@ with C_ij = Kalker's table at that a/b and ν (:func:`vehicle_fmu.hertz.kalker_c
 Gs = the tables' E/(2(1 + ν)); tabulated per unit load as k11 … k33 so that the hot loop needs no
 interpolation in a/b; ``N_ref`` and the f_ij of :class:`ContactParams` are not used. r0 and b0 of
 ContactParams should be the geometry's (``ProfileGeometry.r0`` with ``centred_radius``, ``.b0``;
-:class:`vehicle_fmu.vehicle3d.Ice3Train3D` sets them). The saturation law is
+:class:`vehicle_fmu.ice3.Ice3Train3D` sets them). The saturation law is
 ``ContactParams.creep_model`` (:data:`CREEP_MODELS`): ``"shen_hedrick_elkins"`` (default, above),
 ``"polach"`` (:func:`vehicle_fmu.tangential.polach_core`, the spin moment scaled as SHE; needs the
 ellipse, so profiles only) or ``"kalker_linear"`` (no saturation). FASTSIM
@@ -152,7 +152,7 @@ class EquivalentGeometry:
     rolling radius). ASSUMED: the paper's LM tread on 60 kg/m rail at 1:40 has no published
     equivalent conicity that the search tool finds; the high-speed LMA derivative on 60 kg/m rail
     is quoted with a nominal λ ≈ 0.04 (Zhang, Chi et al., J. Mech. Eng. 61(24) 2025 180–189).
-    The influence of λ on the critical speed is measured in :mod:`vehicle_fmu.vehicle3d` (module
+    The influence of λ on the critical speed is measured in :mod:`vehicle_fmu.ice3` (package
     doc). Alternative for two circular profiles (wheel tread radius Rw, rail crown Rr): Wickens'
     λ = δ0 Rw/(Rw - Rr), κ = 1/(Rw - Rr) (A.H. Wickens, *Fundamentals of Rail Vehicle Dynamics*,
     Swets & Zeitlinger 2003); with Rw = 0.5 m, Rr = 0.3 m: λ = 0.125, κ = 5 rad/m — the linear

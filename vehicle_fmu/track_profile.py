@@ -5,7 +5,7 @@ Vehicle ``config``: ``[track] profile = "file.csv"`` (relative to the config fil
 ``x,irr_y,irr_z`` (both rails alike) or ``x,y_left,z_left,y_right,z_right`` (m, uniform
 x). The FMU adds it, at each wheel and with speed × slope as rate, to whatever the
 master puts on the ``wheel[k].irr_*`` inputs. Same interpolation as the master's
-``master.profiles.GridProfile`` (linear, back to zero over one grid spacing beyond each
+``master.excitation.profiles.GridProfile`` (linear, back to zero over one grid spacing beyond each
 end); it is repeated here because the FMU ships only this package.
 """
 from __future__ import annotations

@@ -1,6 +1,7 @@
 """pythonfmu slave of the vehicle FMU (interface contract ``ttbi-1``, DESIGN.md §2).
 
-A thin map between FMI variables and ``vehicle_fmu.models``: all physics is there.
+A thin map between FMI variables and the models built by ``vehicle_fmu.factory``: all physics
+is there. The variable names are those of :mod:`vehicle_fmu.interface`.
 Variable layout (value references, N = wheel slots, C = N/2 car slots):
   parameters speed, x_front | 8 input blocks of N (rail_y, rail_z, rail_vy, rail_vz,
   irr_y, irr_z, irr_vy, irr_vz) | output blocks of N (x, Fy, Fz, Q, Yf) | car blocks of C
@@ -27,18 +28,18 @@ if (Path(__file__).parent / "slavemodule.txt").exists():
     # Running inside the FMU: prefer the model modules shipped in its resources.
     sys.path.insert(0, str(Path(__file__).parent))
 
-import numpy as np  # noqa: E402
 from pythonfmu import Fmi2Causality  # noqa: E402
 
+from vehicle_fmu import interface as ifc  # noqa: E402
+from vehicle_fmu.factory import VEHICLE_TYPES, build_vehicle  # noqa: E402
 from vehicle_fmu.fmi_base import INTERFACE_VERSION, VectorSlave, read_build_info  # noqa: E402
-from vehicle_fmu.models import build_vehicle  # noqa: E402
+from vehicle_fmu.ice3 import resolve_profile_paths  # noqa: E402
 from vehicle_fmu.track_profile import TrackProfile  # noqa: E402
-from vehicle_fmu.vehicle3d import resolve_profile_paths  # noqa: E402
 
-INPUTS = ("rail_y", "rail_z", "rail_vy", "rail_vz", "irr_y", "irr_z", "irr_vy", "irr_vz")
-OUTPUTS = ("x", "Fy", "Fz", "Q", "Yf")
-WHEEL_MONITORS = ("QP", "dPP")
-CAR_MONITORS = ("az_front", "az_rear", "ay_front", "ay_rear")  # model attributes car_<name>
+INPUTS = ifc.WHEEL_INPUTS
+OUTPUTS = ifc.WHEEL_OUTPUTS
+WHEEL_MONITORS = ifc.WHEEL_MONITORS
+CAR_MONITORS = ifc.CAR_MONITORS  # model attributes car_<name>
 DEFAULT_SLOTS = 128
 
 
@@ -54,35 +55,39 @@ class TtbiVehicle(VectorSlave):
         n = self.n_slots = int(info.get("wheel_slots", DEFAULT_SLOTS))
         c = self.n_car_slots = n // 2
         P = Fmi2Causality.parameter
-        i_speed = self._declare_real("speed", P, 200 / 3.6, description="forward speed (m/s)")
-        self._declare_real("x_front", P, 0.0, description="x of the front wheelset at t = 0 (m)")
+        i_speed = self._declare_real(ifc.SPEED, P, 200 / 3.6, description="forward speed (m/s)")
+        self._declare_real(ifc.X_FRONT, P, 0.0, description="x of the front wheelset at t = 0 (m)")
         self._i_fail = self._declare_real(
-            "debug_fail_at", P, -1.0,
+            ifc.DEBUG_FAIL_AT, P, -1.0,
             description="testing aid: doStep fails from this time on (s); < 0 = never")
-        self._param_slice = slice(i_speed, i_speed + 3)
-        self._in = {name: self._declare_block(f"wheel[{{}}].{name}", n, Fmi2Causality.input)
+        self._param_slice = slice(i_speed, i_speed + len(ifc.REAL_PARAMETERS))
+        self._in = {name: self._declare_block(ifc.pattern(ifc.WHEEL, name), n, Fmi2Causality.input)
                     for name in INPUTS}
         self._in_all = slice(self._in[INPUTS[0]].start, self._in[INPUTS[-1]].stop)
-        self._out = {name: self._declare_block(f"wheel[{{}}].{name}", n, Fmi2Causality.output)
+        self._out = {name: self._declare_block(ifc.pattern(ifc.WHEEL, name), n, Fmi2Causality.output)
                      for name in OUTPUTS}
-        self._car = {name: self._declare_block(f"car[{{}}].{name}", c, Fmi2Causality.output)
-                     for name in ("ay", "az")}
-        self._mon = {name: self._declare_block(f"wheel[{{}}].{name}", n, Fmi2Causality.output)
+        self._car = {name: self._declare_block(ifc.pattern(ifc.CAR, name), c, Fmi2Causality.output)
+                     for name in ifc.CAR_OUTPUTS}
+        self._mon = {name: self._declare_block(ifc.pattern(ifc.WHEEL, name), n, Fmi2Causality.output)
                      for name in WHEEL_MONITORS}
-        self._axle_H = self._declare_block("axle[{}].H", c, Fmi2Causality.output,
+        (h_name,) = ifc.AXLE_MONITORS
+        self._axle_H = self._declare_block(ifc.pattern(ifc.AXLE, h_name), c, Fmi2Causality.output,
                                            description="lateral wheelset force on the track (N)")
-        self._car_mon = {name: self._declare_block(f"car[{{}}].{name}", c, Fmi2Causality.output)
+        self._car_mon = {name: self._declare_block(ifc.pattern(ifc.CAR, name), c, Fmi2Causality.output)
                          for name in CAR_MONITORS}
         self._finish_reals()
-        self._param_string("interface_version", INTERFACE_VERSION)
-        self._param_string("vehicle_type", "sprung_mass",
-                           "moving_loads | sprung_mass | ice3_3d")
-        self._param_integer("n_cars", 8, "cars in the train (built-in trains)")
-        self._param_string("config", "", "TOML file of further vehicle parameters")
-        self._param_string("train", "ice3", "built-in train: ice3, hslm-a1 ... hslm-a10")
-        self._output_integer("n_wheels", lambda: 0 if self.model is None else self.model.n_wheels,
+        self._declare_others()
+
+    def _declare_others(self):
+        """The String and Integer parameters and the Integer outputs (after the Reals)."""
+        self._param_string(ifc.INTERFACE_VERSION_NAME, INTERFACE_VERSION)
+        self._param_string(ifc.VEHICLE_TYPE, "sprung_mass", " | ".join(VEHICLE_TYPES))
+        self._param_integer(ifc.N_CARS, 8, "cars in the train (built-in trains)")
+        self._param_string(ifc.CONFIG, "", "TOML file of further vehicle parameters")
+        self._param_string(ifc.TRAIN, "ice3", "built-in train: ice3, hslm-a1 ... hslm-a10")
+        self._output_integer(ifc.N_WHEELS, lambda: 0 if self.model is None else self.model.n_wheels,
                              "active wheel slots")
-        self._output_integer("n_car_outputs",
+        self._output_integer(ifc.N_CAR_OUTPUTS,
                              lambda: 0 if self.model is None else self.model.n_cars,
                              "car slots with output (sprung masses: one per car)")
 

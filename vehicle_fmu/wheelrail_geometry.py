@@ -71,7 +71,7 @@ samples (ends cut where the interpenetration crosses zero), and a region without
 (p ≲ B h², h = ``wheel_step``) falls back to the rigid point. As p → 0 the point tends to the rigid one (LM/60 kg/m, |y| <= 3 mm: max |Δ dr| 69.9 /
 29.3 / 15.1 µm at 16 / 4 / 1 µm; tests). EN 15302's equivalent conicity is defined on the rigid
 contact and is computed from the rigid radii either way (``equivalent_conicity(elastic=True)``
-gives the tables' own). The vehicle uses it by default (``vehicle3d.profile_geometry``).
+gives the tables' own). The vehicle uses it by default (``vehicle_fmu.ice3.profile_geometry``).
 
 Two-point contact (``ProfileGeometry(two_point=True)``): a second table per side holds the
 second contact candidate at each y — the lowest far (> 2 mm along the wheel) local minimum of the
@@ -476,6 +476,37 @@ class ProfileGeometry:
                  dy: float = 0.05e-3, yaw: float = 0.0, E: float = STEEL_E, nu: float = STEEL_NU,
                  centred_radius: bool = False, two_point: bool = False, penetration: float = 0.0,
                  elastic_load: float | None = None, **track):
+        self._check_options(dy, y_max, two_point, penetration, elastic_load)
+        self.track = TrackContact(wheel, rail, **track)
+        n = int(round(y_max / dy))
+        self.y = np.linspace(-n * dy, n * dy, 2 * n + 1)
+        self.y0, self.h = float(self.y[0]), float(dy)
+        if not abs(yaw) < 0.1:
+            raise ProfileError(f"ProfileGeometry: |yaw| must be < 0.1 rad, got {yaw}")
+        self.shear_modulus = E / (2 * (1 + nu))
+        self.poisson = nu
+        self._modulus = combined_modulus(E, nu)
+        if elastic_load is not None:
+            penetration = self._elastic_penetration(yaw, elastic_load)
+        self._solve_grid(n, yaw, penetration, b0, centred_radius)
+        cols, cols2 = {}, {}
+        self.conformal = {}
+        for k, sgn in ((0, 1), (1, -1)):
+            cols[k], cols2[k] = self._wheel_columns(k, sgn, two_point)
+        self.two_point = bool(two_point)
+        self._build_tables(cols, cols2)
+        self._side_offset = (None, None)
+        self._side_offset2 = (None, None)
+        self.columns = {k: cols[k] for k in (0, 1)}
+        self.columns2 = {k: cols2[k] for k in (0, 1)}
+        self.G_centre = 0.5 * float(cols[0]["G"][n] + cols[1]["G"][n])
+
+    @staticmethod
+    def _check_options(dy: float, y_max: float, two_point: bool, penetration: float,
+                       elastic_load: float | None) -> None:
+        """Refuse inconsistent options: ``penetration`` in [0, 1e-3] m, ``elastic_load`` a wheel
+        load in [1e2, 1e6] N, at most one of penetration / elastic_load / two_point, and
+        0 < ``dy`` < ``y_max`` <= 0.03 m."""
         if not (isinstance(penetration, (int, float)) and 0 <= penetration <= 1e-3):
             raise ProfileError(f"ProfileGeometry: penetration must be in [0, 1e-3] m, got {penetration!r}")
         if elastic_load is not None:
@@ -489,18 +520,20 @@ class ProfileGeometry:
                                "and two_point are alternatives; choose one")
         if not (0 < dy < y_max <= 0.03):
             raise ProfileError(f"ProfileGeometry: need 0 < dy < y_max <= 0.03 m, got dy={dy}, y_max={y_max}")
-        self.track = TrackContact(wheel, rail, **track)
-        n = int(round(y_max / dy))
-        self.y = np.linspace(-n * dy, n * dy, 2 * n + 1)
-        self.y0, self.h = float(self.y[0]), float(dy)
-        if not abs(yaw) < 0.1:
-            raise ProfileError(f"ProfileGeometry: |yaw| must be < 0.1 rad, got {yaw}")
-        if elastic_load is not None:
-            # Kik–Piotrowski virtual penetration: ε × the Hertz approach of the centred rigid
-            # contact under the reference wheel load (module docstring, "Elastic contact")
-            c = self.track.solve(0.0, yaw)
-            G0 = np.mean(hertz_shape(c.A, np.maximum(c.B, B_MIN), combined_modulus(E, nu))[2])
-            penetration = KP_EPSILON * float(G0) * elastic_load ** (2 / 3)
+
+    def _elastic_penetration(self, yaw: float, elastic_load: float) -> float:
+        """Kik–Piotrowski virtual penetration (m): ε × the Hertz approach of the centred rigid
+        contact (yaw in rad) under the reference wheel load ``elastic_load`` (N) (module
+        docstring, "Elastic contact")."""
+        c = self.track.solve(0.0, yaw)
+        G0 = np.mean(hertz_shape(c.A, np.maximum(c.B, B_MIN), self._modulus)[2])
+        return KP_EPSILON * float(G0) * elastic_load ** (2 / 3)
+
+    def _solve_grid(self, n: int, yaw: float, penetration: float, b0, centred_radius: bool) -> None:
+        """The contact solutions on the grid ``y`` (2n + 1,) (m) at yaw (rad) and virtual
+        ``penetration`` (m): sets ``solutions``, ``penetration``, the centred half contact
+        distance ``e0`` and ``b0`` (m), the radius origin ``r0`` (m), ``theta`` (rad) and
+        ``z_centre`` (m), each (2n + 1,)."""
         sols = [self.track.solve(float(v), yaw, penetration) for v in self.y]
         self.penetration = float(penetration)
         self.solutions = sols
@@ -510,53 +543,57 @@ class ProfileGeometry:
         # radius origin of the dr column: the wheel radius at the tape circle, or (centred_radius)
         # the mean rolling radius of the centred wheelset, so that r0 + dr is the rolling radius and
         # a centred wheelset spinning at v/r0 has no longitudinal creepage
-        r0 = float(np.mean(centre.radius)) if centred_radius else self.track.wheel_radius
-        self.r0 = r0
-        self.shear_modulus = E / (2 * (1 + nu))
-        self.poisson = nu
-        theta = np.array([s.theta for s in sols])
-        zc = np.array([s.z for s in sols]) - centre.z
-        self.theta, self.z_centre = theta, zc
-        cols, cols2 = {}, {}
-        self.conformal = {}
+        self.r0 = float(np.mean(centre.radius)) if centred_radius else self.track.wheel_radius
+        self.theta = np.array([s.theta for s in sols])
+        self.z_centre = np.array([s.z for s in sols]) - centre.z
 
-        def contact_columns(get, A, B, delta, dz, gap2):
-            ka, kb, G = hertz_shape(A, np.maximum(B, B_MIN), combined_modulus(E, nu))
-            c = kalker_coefficients(ka / kb, nu)
-            gab = self.shear_modulus * ka * kb
-            return {"dr": get - r0, "delta": delta, "dz": dz, "ka": ka, "kb": kb, "G": G, "C11": c[0],
-                    "C22": c[1], "C23": c[2], "C33": c[3], "gap2": gap2, "cos_delta": np.cos(delta),
-                    "sin_delta": np.sin(delta), "k11": gab * c[0], "k22": gab * c[1],
-                    "k23": gab * np.sqrt(ka * kb) * c[2], "k33": gab * ka * kb * c[3]}
+    def _contact_columns(self, radius, A, B, delta, dz, gap2) -> dict:
+        """Table columns (name -> (n_grid,)) of one contact from its rolling radius (m), Hertz
+        curvature sums A, B (1/m; B floored at B_MIN), contact angle (rad), dz (m) and gap2 (m):
+        the fields of :class:`ContactTables`."""
+        nu = self.poisson
+        ka, kb, G = hertz_shape(A, np.maximum(B, B_MIN), self._modulus)
+        c = kalker_coefficients(ka / kb, nu)
+        gab = self.shear_modulus * ka * kb
+        return {"dr": radius - self.r0, "delta": delta, "dz": dz, "ka": ka, "kb": kb, "G": G,
+                "C11": c[0], "C22": c[1], "C23": c[2], "C33": c[3], "gap2": gap2,
+                "cos_delta": np.cos(delta), "sin_delta": np.sin(delta), "k11": gab * c[0],
+                "k22": gab * c[1], "k23": gab * np.sqrt(ka * kb) * c[2], "k33": gab * ka * kb * c[3]}
 
-        for k, sgn in ((0, 1), (1, -1)):
-            get = lambda f: np.array([getattr(s, f)[k] for s in sols])  # noqa: E731
-            A, B = get("A"), get("B")
-            # conformal contact (wheel concave radius <= rail convex radius across the profile) is
-            # non-Hertzian: B is held at B_MIN there and the points are listed in self.conformal
-            self.conformal[k] = self.y[B < B_MIN]
-            dz = -zc - sgn * self.b0 * theta
-            gap2 = np.minimum(get("gap2"), GAP2_CAP)
-            cols[k] = contact_columns(get("radius"), A, B, get("delta"), dz, gap2)
-            # second contact candidate (module doc, "Two-point contact"): where none exists, its
-            # columns are held at the nearest grid point that has one (the gap at GAP2_CAP, so it
-            # carries no load) — no spurious values for the interpolation to pass through
-            has = get("gap2") < GAP2_CAP  # far minima at the profile ends (gaps of cm) do not count
-            if not two_point:
-                has[:] = False
-            if has.any():
-                idx, ok = np.arange(len(has)), np.flatnonzero(has)
-                near = ok[np.argmin(np.abs(idx[:, None] - ok[None, :]), axis=1)]
-                pick = lambda f: get(f)[near]  # noqa: E731
-                g2 = np.where(has, gap2, GAP2_CAP)
-                cols2[k] = contact_columns(pick("radius2"), pick("A2"), pick("B2"), pick("delta2"), dz + g2, g2)
-            else:
-                cols2[k] = dict(cols[k], dz=dz + GAP2_CAP, gap2=np.full_like(dz, GAP2_CAP))
-        self.two_point = bool(two_point)
-        # tables (4, n_grid, n_q) of values and PCHIP slopes (per grid step): first contact left,
-        # right, second contact left, right; stored as the cubic coefficients of each interval in
-        # t = (y - y_i)/h, shape (4, n_q, 4 n_grid): one take and a Horner evaluation in the hot
-        # loop, rows (n_q, n_wheels) contiguous
+    def _wheel_columns(self, k: int, sgn: int, two_point: bool):
+        """Columns (name -> (n_grid,)) of wheel k (0 left, 1 right; sgn = +1, -1) for its first
+        and its second contact candidate; sets ``conformal[k]`` (grid y (m) where B was floored)."""
+        sols = self.solutions
+        get = lambda f: np.array([getattr(s, f)[k] for s in sols])  # noqa: E731
+        A, B = get("A"), get("B")
+        # conformal contact (wheel concave radius <= rail convex radius across the profile) is
+        # non-Hertzian: B is held at B_MIN there and the points are listed in self.conformal
+        self.conformal[k] = self.y[B < B_MIN]
+        dz = -self.z_centre - sgn * self.b0 * self.theta
+        gap2 = np.minimum(get("gap2"), GAP2_CAP)
+        first = self._contact_columns(get("radius"), A, B, get("delta"), dz, gap2)
+        # second contact candidate (module doc, "Two-point contact"): where none exists, its
+        # columns are held at the nearest grid point that has one (the gap at GAP2_CAP, so it
+        # carries no load) — no spurious values for the interpolation to pass through
+        has = get("gap2") < GAP2_CAP  # far minima at the profile ends (gaps of cm) do not count
+        if not two_point:
+            has[:] = False
+        if not has.any():
+            return first, dict(first, dz=dz + GAP2_CAP, gap2=np.full_like(dz, GAP2_CAP))
+        idx, ok = np.arange(len(has)), np.flatnonzero(has)
+        near = ok[np.argmin(np.abs(idx[:, None] - ok[None, :]), axis=1)]
+        pick = lambda f: get(f)[near]  # noqa: E731
+        g2 = np.where(has, gap2, GAP2_CAP)
+        second = self._contact_columns(pick("radius2"), pick("A2"), pick("B2"), pick("delta2"), dz + g2, g2)
+        return first, second
+
+    def _build_tables(self, cols: dict, cols2: dict) -> None:
+        """Hot-loop tables from the columns of the first (``cols``) and second (``cols2``)
+        contacts, {wheel k: {name: (n_grid,)}}: ``_coef`` (4, n_q, 4 n_grid), the cubic
+        coefficients of each interval in t = (y - y_i)/h (first contact left, right, second
+        contact left, right; values and PCHIP slopes per grid step), ``_coef_hot`` its rows of
+        :class:`HotTables`, ``_ng`` = n_grid. One take and a Horner evaluation in the hot loop,
+        rows (n_q, n_wheels) contiguous."""
         V = np.stack([np.stack([c[k][f] for f in _TABLE_FIELDS], axis=1) for c in (cols, cols2) for k in (0, 1)])
         D = np.stack([PchipInterpolator(self.y, V[k], axis=0).derivative()(self.y) * self.h for k in range(4)])
         ng = len(self.y)
@@ -569,11 +606,6 @@ class ProfileGeometry:
         self._coef = np.ascontiguousarray(coef.transpose(0, 3, 1, 2).reshape(4, len(_TABLE_FIELDS), 4 * ng))
         self._coef_hot = np.ascontiguousarray(self._coef[:, [_TABLE_FIELDS.index(f) for f in HotTables._fields]])
         self._ng = ng
-        self._side_offset = (None, None)
-        self._side_offset2 = (None, None)
-        self.columns = {k: cols[k] for k in (0, 1)}
-        self.columns2 = {k: cols2[k] for k in (0, 1)}
-        self.G_centre = 0.5 * float(cols[0]["G"][n] + cols[1]["G"][n])
 
     # --- hot loop ----------------------------------------------------------------------------------
     def _cell(self, dy):
@@ -695,72 +727,87 @@ class ProfileGeometry:
         return e * r0 * (2 * np.pi / wavelength) ** 2
 
 
-def contact_geometry_main(profile_wheel: str = "S1002", profile_rail: str = "UIC60",
-                          out_png: str = "contact_geometry.png", *, gauge: float = GAUGE,
-                          rail_inclination: float = RAIL_INCLINATION, flangeback: float = FLANGEBACK,
-                          wheel_radius: float = WHEEL_RADIUS, y_max: float = 10e-3,
-                          amplitude: float = 3e-3, wheel_load: float | None = None) -> dict:
-    """Plot the contact-point map, Δr and contact angles against lateral displacement (PNG), of the
-    rigid contact and, with ``wheel_load`` (N), of the elastic equivalent contact at that load
-    (dashed; module docstring, "Elastic contact").
+@dataclass(frozen=True)
+class ContactGeometryData:
+    """The contact geometry of a profile pair against the wheelset's lateral displacement
+    (:func:`contact_geometry_data`), SI units (m, rad), for plots and tables.
 
-    Returns {"equivalent_conicity": tan γe at ``amplitude`` (EN 15302 ODE method, rigid), "png":
-    path, "penetration": the elastic contact's virtual penetration (m) or None}.
+    wheel_name, rail_name; gauge, rail_inclination (tan), flangeback, amplitude (m, of the
+    equivalent conicity); wheel_load (N or None);
+    wheel_y, wheel_z (n_w,): the left wheel profile (radius increment, m); rail_y, rail_z (n_r,):
+    the left rail profile (upright);
+    y (n,): wheelset lateral displacements, |y| <= y_max;
+    wheel_contact_y, wheel_contact_z, rail_contact_y, rail_contact_z (n,): the rigid contact points
+    of the left wheel / rail in profile coordinates;
+    delta_r (n,): rolling-radius difference r_left - r_right of the rigid contact;
+    delta_left, delta_right (n,): contact angles (rad);
+    equivalent_conicity: tan γe at ``amplitude`` (EN 15302 ODE method, rigid);
+    penetration: virtual penetration (m) of the elastic contact at ``wheel_load``, None without;
+    elastic_delta_r, elastic_delta_left, elastic_wheel_contact_y, elastic_wheel_contact_z (n,):
+    the same of the elastic equivalent contact (None without ``wheel_load``).
     """
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
-    g = ProfileGeometry(profile_wheel, profile_rail, gauge=gauge, rail_inclination=rail_inclination,
-                        flangeback=flangeback, wheel_radius=wheel_radius, y_max=y_max + 1e-3, dy=0.1e-3)
-    tc = g.track
+    wheel_name: str
+    rail_name: str
+    gauge: float
+    rail_inclination: float
+    flangeback: float
+    amplitude: float
+    wheel_load: float | None
+    wheel_y: np.ndarray
+    wheel_z: np.ndarray
+    rail_y: np.ndarray
+    rail_z: np.ndarray
+    y: np.ndarray
+    wheel_contact_y: np.ndarray
+    wheel_contact_z: np.ndarray
+    rail_contact_y: np.ndarray
+    rail_contact_z: np.ndarray
+    delta_r: np.ndarray
+    delta_left: np.ndarray
+    delta_right: np.ndarray
+    equivalent_conicity: float
+    penetration: float | None = None
+    elastic_delta_r: np.ndarray | None = None
+    elastic_delta_left: np.ndarray | None = None
+    elastic_wheel_contact_y: np.ndarray | None = None
+    elastic_wheel_contact_z: np.ndarray | None = None
+
+
+def contact_geometry_data(profile_wheel: str = "S1002", profile_rail: str = "UIC60", *,
+                          gauge: float = GAUGE, rail_inclination: float = RAIL_INCLINATION,
+                          flangeback: float = FLANGEBACK, wheel_radius: float = WHEEL_RADIUS,
+                          y_max: float = 10e-3, amplitude: float = 3e-3,
+                          wheel_load: float | None = None) -> ContactGeometryData:
+    """Contact-point map, Δr and contact angles against the lateral displacement |y| <= ``y_max``
+    (m) of the rigid contact and, with ``wheel_load`` (N), of the elastic equivalent contact at
+    that load (module docstring, "Elastic contact"); tables on a 0.1 mm grid
+    (:class:`ContactGeometryData`). No files, no plotting (``master.results.contact_plots``)."""
+    kw = dict(gauge=gauge, rail_inclination=rail_inclination, flangeback=flangeback,
+              wheel_radius=wheel_radius, y_max=y_max + 1e-3, dy=0.1e-3)
+    g = ProfileGeometry(profile_wheel, profile_rail, **kw)
     gam = g.equivalent_conicity(amplitude)
-    el = None
-    if wheel_load is not None:
-        el = ProfileGeometry(profile_wheel, profile_rail, gauge=gauge, rail_inclination=rail_inclination,
-                             flangeback=flangeback, wheel_radius=wheel_radius, y_max=y_max + 1e-3, dy=0.1e-3,
-                             elastic_load=wheel_load)
+    el = None if wheel_load is None else ProfileGeometry(profile_wheel, profile_rail, **kw,
+                                                         elastic_load=wheel_load)
     sel = np.abs(g.y) <= y_max + 1e-12
-    y_mm = g.y[sel] * 1e3
-    fig, ax = plt.subplots(2, 2, figsize=(11, 8))
-    w, r = tc.wheels[0], tc.rails[0]
-    ax[0, 0].plot(w.y * 1e3, w.z * 1e3, "k-", lw=1, label=f"wheel {w.name}")
+    w, r = g.track.wheels[0], g.track.rails[0]
     yr = np.array([s.y_rail[0] for s in g.solutions])[sel]
     yw = np.array([s.y_wheel[0] for s in g.solutions])[sel]
-    ax[0, 0].plot(yw * 1e3, w(yw) * 1e3, "r.", ms=3, label="contact points (left wheel)")
-    ax[0, 0].set(xlabel="wheel profile y (mm)", ylabel="radius increment (mm)", title="wheel contact points")
-    ax[0, 0].invert_yaxis()
-    ax[0, 0].legend(fontsize=8)
-    ax[0, 1].plot(r.y * 1e3, r.z * 1e3, "k-", lw=1, label=f"rail {r.name} (upright)")
-    ax[0, 1].plot(yr * 1e3, r(yr) * 1e3, "b.", ms=3, label="contact points (left rail)")
-    ax[0, 1].set(xlabel="rail profile y (mm)", ylabel="height (mm)", title="rail contact points")
-    ax[0, 1].legend(fontsize=8)
-    ax[1, 0].plot(y_mm, g.delta_r()[sel] * 1e3, "k-", label="rigid contact")
-    ax[1, 0].set(xlabel="wheelset lateral displacement (mm)", ylabel="r_left - r_right (mm)",
-                 title=f"rolling-radius difference; tan γe({amplitude * 1e3:.0f} mm) = {gam:.3f}")
-    ax[1, 1].plot(y_mm, np.degrees(g.columns[0]["delta"][sel]), "r-", label="left")
-    ax[1, 1].plot(y_mm, np.degrees(g.columns[1]["delta"][sel]), "b--", label="right")
-    ax[1, 1].set(xlabel="wheelset lateral displacement (mm)", ylabel="contact angle (deg)", title="contact angle")
+    elastic = {}
     if el is not None:
-        lab = f"elastic, {wheel_load / 1e3:.1f} kN (penetration {el.penetration * 1e6:.1f} µm)"
-        ax[1, 0].plot(y_mm, el.delta_r()[sel] * 1e3, "m--", label=lab)
-        ax[1, 1].plot(y_mm, np.degrees(el.columns[0]["delta"][sel]), "m--", label="left, " + lab)
         yw_el = np.array([s.y_wheel[0] for s in el.solutions])[sel]
-        ax[0, 0].plot(yw_el * 1e3, w(yw_el) * 1e3, "c.", ms=1.5, label="elastic contact points")
-        ax[0, 0].legend(fontsize=8)
-    ax[1, 0].legend(fontsize=8)
-    ax[1, 1].legend(fontsize=8)
-    for a in ax.flat:
-        a.grid(alpha=0.3)
-    fig.suptitle(f"{w.name} on {r.name}, gauge {gauge * 1e3:.0f} mm, inclination 1:{1 / rail_inclination:.0f}, "
-                 f"flange-back {flangeback * 1e3:.0f} mm")
-    fig.tight_layout()
-    fig.savefig(out_png, dpi=120)
-    plt.close(fig)
-    return {"equivalent_conicity": gam, "png": str(out_png),
-            "penetration": None if el is None else el.penetration}
+        elastic = dict(penetration=el.penetration, elastic_delta_r=el.delta_r()[sel],
+                       elastic_delta_left=el.columns[0]["delta"][sel], elastic_wheel_contact_y=yw_el,
+                       elastic_wheel_contact_z=w(yw_el))
+    return ContactGeometryData(
+        wheel_name=w.name, rail_name=r.name, gauge=gauge, rail_inclination=rail_inclination,
+        flangeback=flangeback, amplitude=amplitude, wheel_load=wheel_load, wheel_y=w.y, wheel_z=w.z,
+        rail_y=r.y, rail_z=r.z, y=g.y[sel], wheel_contact_y=yw, wheel_contact_z=w(yw),
+        rail_contact_y=yr, rail_contact_z=r(yr), delta_r=g.delta_r()[sel],
+        delta_left=g.columns[0]["delta"][sel], delta_right=g.columns[1]["delta"][sel],
+        equivalent_conicity=gam, **elastic)
 
 
 __all__ = ["TrackContact", "WheelRailSolution", "ProfileGeometry", "ContactTables",
-           "contact_geometry_main", "GAUGE", "RAIL_INCLINATION", "FLANGEBACK", "TAPE_OFFSET",
+           "ContactGeometryData", "contact_geometry_data", "GAUGE", "RAIL_INCLINATION", "FLANGEBACK", "TAPE_OFFSET",
            "GAUGE_DEPTH", "WHEEL_RADIUS", "TWO_POINT_TOL"]
