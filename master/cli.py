@@ -15,7 +15,11 @@ from __future__ import annotations
 
 import argparse
 import logging
+import os
 import sys
+import tempfile
+import time
+import traceback
 from pathlib import Path
 
 from master.errors import TtbiError
@@ -23,12 +27,14 @@ from master.paths import ROOT
 from master.scenario.spec import SWEEP_STATISTICS
 from bridge_fmu.slab import SlabTrackBridge
 from master.results.bridge_plots import write_mode_report
+from master.cosim.interrupt import STOP, Interrupted
 from master.crossing import run
 from master.studies.irregularity_report import irregularity_report
 from master.studies.track_deformation_report import report
 from master.fmi.build import build_fmus
 from master.fmi.contract import check_fmu
 from master.fmi.instance import exit_process
+from master.results.folder import claim
 from master.results.safety import report_lines
 from master.results.write import write_results
 from master.scenario.load import load_scenario
@@ -39,7 +45,7 @@ from master.studies.paper_report import write_report
 from master.studies.ssp import export_ssp
 from master.studies.sweep import QUANTITIES, run_sweep, sweep_status
 from master.uq.executor import Execution
-from master.uq.study import convergence_plots, run_study, study_status
+from master.uq.study import convergence_plots, run_study, study_root, study_status
 from master.results.contact_plots import contact_geometry_main
 
 DEFAULT_SCENARIO = ROOT / "scenarios" / "quickstart.toml"
@@ -50,11 +56,26 @@ def _build(args) -> int:
     return 0
 
 
+# exit statuses: a good run, a run stopped early, bad input, a suspect result, interrupted
+EXIT_OK, EXIT_FAILED, EXIT_INPUT, EXIT_SUSPECT, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
+
+
+def run_exit_status(status: str) -> int:
+    """The exit status of a run whose dataset status is ``status`` (``ok``, ``suspect: …``,
+    ``failed: …``; ``failed: interrupted …`` when a signal stopped it)."""
+    if status.startswith("failed: interrupted"):
+        return EXIT_INTERRUPTED
+    if status.startswith("failed"):
+        return EXIT_FAILED
+    return EXIT_SUSPECT if status.startswith("suspect") else EXIT_OK
+
+
 def _run(args) -> int:
     scn = load_scenario(args.scenario, args.set or ())
     out = Path(args.out) if args.out else Path.cwd() / "out" / scn.run.name
-    res = run(scn, progress=not args.quiet)
-    files = write_results(res, out, plots=not args.no_plots)
+    with claim(out, force=args.force) as out, STOP.handling_signals():
+        res = run(scn, progress=not args.quiet)
+        files = write_results(res, out, plots=not args.no_plots)
     ds = res.dataset
     if "peak_mid_z" in ds:
         pz = 1e3 * ds["peak_mid_z"].values
@@ -71,10 +92,11 @@ def _run(args) -> int:
     print(f"{ds.attrs['steps_done']} macro steps in {res.wall_time:.1f} s; wrote:")
     for f in files:
         print(f"  {f}")
-    if not res.ok:
-        print(f"error: the run stopped early: {res.error}", file=sys.stderr)
-        return 1
-    return 0
+    status = ds.attrs["status"]
+    code = run_exit_status(status)
+    if code != EXIT_OK:
+        print(f"{'error' if code != EXIT_SUSPECT else 'warning'}: status {status}", file=sys.stderr)
+    return code
 
 
 def _irregularity(args) -> int:
@@ -134,8 +156,9 @@ def _study(args) -> int:
         raise TtbiError("--plot goes with --status (it draws a study's convergence, runs nothing)")
     if args.status:
         return _study_status(scn, args)
-    res = run_study(scn, args.method, samples=args.samples, out_dir=args.out, resume=args.resume,
-                    execution=_execution(args))
+    with claim(study_root(scn, args.out), force=args.force), STOP.handling_signals():
+        res = run_study(scn, args.method, samples=args.samples, out_dir=args.out, resume=args.resume,
+                        execution=_execution(args))
     ds = res.dataset
     if "mean_mid_z" in ds:
         s = min(3, ds.sizes["span"])
@@ -191,7 +214,8 @@ def _sweep(args) -> int:
         if st["eta_h"] > 0:
             print(f"recent rate {st['rate_per_h']:.0f} runs/h: about {st['eta_h']:.1f} h to go at that rate")
         return 0
-    res = run_sweep(scn, args.statistic, out_dir=args.out, resume=args.resume, execution=_execution(args))
+    with claim(study_root(scn, args.out), force=args.force), STOP.handling_signals():
+        res = run_sweep(scn, args.statistic, out_dir=args.out, resume=args.resume, execution=_execution(args))
     ds = res.dataset
     sw = scn.sweep
     print(f"{ds.attrs['statistic']} sweep: {ds.attrs['n_done']} of {ds.attrs['n_points']} points "
@@ -217,7 +241,8 @@ def _aftershock_map(args) -> int:
     speeds = [float(v) for v in args.speeds.split(",")]
     pgas = [float(v) for v in args.pgas.split(",")]
     out = Path(args.out) if args.out else Path.cwd() / "out" / f"{scn.run.name}_map"
-    res = aftershock_map(scn, speeds, pgas, out, n_cars=args.n_cars, resume=not args.restart)
+    with claim(out, force=args.force) as out, STOP.handling_signals():
+        res = aftershock_map(scn, speeds, pgas, out, n_cars=args.n_cars, resume=not args.restart)
     return 0 if all(p["ok"] for p in res["points"]) else 1
 
 
@@ -272,6 +297,7 @@ def _distributed_options(p, what: str, unit: str, where: str) -> None:
     p.add_argument("--retry-failed", action="store_true",
                    help="with --resume: run the recorded failures again (they are skipped otherwise)")
     p.add_argument("--out", help=f"{what} root (default: ./out/<run name>); results in {where}")
+    p.add_argument("--force", action="store_true", help="write into --out even if another run holds it")
 
 
 def _scenario_argument(p, **kw) -> None:
@@ -296,6 +322,7 @@ def _add_model_commands(sub, common) -> None:
                        help="scenario TOML (default: scenarios/quickstart.toml)")
     r.add_argument("--out", help="output folder (default: ./out/<run name>)")
     r.add_argument("--no-plots", action="store_true")
+    r.add_argument("--force", action="store_true", help="write into --out even if another run holds it")
     r.set_defaults(func=_run)
     i = sub.add_parser("irregularity", parents=[common], help="plots of a scenario's random track: sample, PSD, KLE")
     _scenario_argument(i)
@@ -382,6 +409,7 @@ def _add_tool_commands(sub, common) -> None:
     am.add_argument("--n-cars", type=int, help="override [vehicle] n_cars (a cheaper map)")
     am.add_argument("--restart", action="store_true", help="rerun points already done")
     am.add_argument("--out", help="output folder (default: ./out/<run name>_map)")
+    am.add_argument("--force", action="store_true", help="write into --out even if another run holds it")
     am.set_defaults(func=_aftershock_map)
     v = sub.add_parser("validate-fmu", parents=[common], help="check an FMU with fmpy validate and against the ttbi-1 contract")
     v.add_argument("fmu")
@@ -399,6 +427,7 @@ def build_parser() -> argparse.ArgumentParser:
     common = argparse.ArgumentParser(add_help=False)
     common.add_argument("-q", "--quiet", action="store_true", help="warnings and errors only, no progress bar")
     common.add_argument("-v", "--verbose", action="store_true", help="debug messages too")
+    common.add_argument("--debug", action="store_true", help="show the traceback of an unexpected error")
     parser = argparse.ArgumentParser(prog="ttbi", description="Train-track-bridge interaction by FMI co-simulation")
     sub = parser.add_subparsers(dest="command", required=True)
     _add_model_commands(sub, common)
@@ -420,14 +449,38 @@ def configure_logging(quiet: bool = False, verbose: bool = False) -> None:
         logger.addHandler(handler)
 
 
+def error_log_path() -> Path:
+    """Where the traceback of an unexpected error goes: a new file under the temp folder."""
+    folder = Path(tempfile.gettempdir()) / "ttbi-errors"
+    folder.mkdir(parents=True, exist_ok=True)
+    return folder / f"{time.strftime('%Y%m%d-%H%M%S')}-{os.getpid()}.log"
+
+
 def main(argv=None) -> int:
+    """Run one ``ttbi`` command; the one error funnel: our errors (bad input, a contract or
+    FMU problem) as their message, exit 2; an interrupt, exit 130; any other exception as one
+    line with the path of a log file holding its traceback, exit 1 (``--debug``: the traceback)."""
     args = build_parser().parse_args(argv)
     configure_logging(args.quiet, args.verbose)
     try:
         return args.func(args)
+    except Interrupted as exc:
+        print(f"{exc}: finished work is kept (studies and maps continue with --resume)", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
     except TtbiError as exc:
         print(f"error: {exc}", file=sys.stderr)
-        return 2
+        return EXIT_INPUT
+    except Exception as exc:  # noqa: BLE001 - the funnel: a line and a log file, not a traceback
+        if args.debug:
+            raise
+        path = error_log_path()
+        path.write_text(f"ttbi {' '.join(sys.argv[1:])}\n\n{traceback.format_exc()}")
+        print(f"error: {type(exc).__name__}: {exc} (an internal error; the traceback is in {path}; "
+              f"--debug shows it)", file=sys.stderr)
+        return EXIT_FAILED
 
 
 def entry() -> None:

@@ -10,6 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from master.cosim.exchange import Exchange
+from master.cosim.interrupt import STOP
 
 @dataclass
 class LoopResult:
@@ -22,7 +23,7 @@ def simulate(ex: Exchange, algorithm, n_steps, observers=()) -> LoopResult:
     steps (an int, or a function of the initialized Exchange, e.g. of the train's
     extent). ``ex.n_steps`` holds the count. Observers get ``start(ex)``,
     ``observe(ex, n)`` after every step (n = steps done), and ``finish(ex, n)`` also
-    when the loop stops on an error."""
+    when the loop stops on an error or on a requested stop (``master.cosim.interrupt``)."""
     n = 0
     try:
         it = ex.initialize()
@@ -31,6 +32,7 @@ def simulate(ex: Exchange, algorithm, n_steps, observers=()) -> LoopResult:
             obs.start(ex)
             obs.observe(ex, 0)
         for n in range(n_steps):
+            STOP.check(ex.time(n))          # a requested stop ends the loop between steps
             algorithm.step(ex, n)
             ex.check(n + 1)
             for obs in observers:

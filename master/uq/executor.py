@@ -15,6 +15,7 @@ from typing import Callable
 import numpy as np
 from tqdm import tqdm
 
+from master.cosim.interrupt import STOP, Interrupted
 from master.errors import TtbiError
 from master.fmi.pool import POOL
 from master.scenario.spec import Scenario
@@ -24,10 +25,13 @@ log = logging.getLogger(__name__)
 
 
 def _attempt(fn, scn, i: int, xi, **kwargs):
-    """Run one point; an Exception becomes a returned error (the study goes on)."""
+    """Run one point; an Exception becomes a returned error (the study goes on), except a
+    requested stop, which is not the point's failure: it ends the study (``Interrupted``)."""
     try:
         return i, fn(scn, xi, **kwargs), None
     except Exception as exc:  # noqa: BLE001 - every failure of a sample is recorded
+        if isinstance(exc, Interrupted) or isinstance(exc.__cause__, Interrupted):
+            raise Interrupted(what="interrupted") from None
         return i, None, f"{type(exc).__name__}: {exc}\n{traceback.format_exc(limit=8)}"
 
 
@@ -104,6 +108,7 @@ def _run_serial(fn, scn, points, todo, fn_kwargs, settle) -> int:
             i = queue.pop(0)
             _, s, e = _attempt(fn, scn, i, points[i], **fn_kwargs)
             settle(i, s, e, lambda j: queue.insert(0, j))
+            STOP.check()
     finally:
         POOL.close()
     return 0
@@ -132,9 +137,13 @@ def _run_dask(fn, scn, points, todo, fn_kwargs, settle, execution: Execution, de
             return fut
         ac = as_completed([submit(i) for i in todo])
         for fut in ac:
+            STOP.check()                 # a requested stop: the stored points stay, the rest is cancelled
             try:
                 i, s, e = fut.result()
             except Exception as exc:  # noqa: BLE001 - e.g. the worker died (KilledWorker)
+                STOP.check()             # workers killed by the same Ctrl-C are not failed points
+                if isinstance(exc, Interrupted):
+                    raise
                 i, s, e = index[fut.key], None, f"{type(exc).__name__}: {exc}"
             fut.release()
             settle(i, s, e, lambda j: ac.add(submit(j)))
