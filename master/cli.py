@@ -156,9 +156,10 @@ def _study(args) -> int:
         raise TtbiError("--plot goes with --status (it draws a study's convergence, runs nothing)")
     if args.status:
         return _study_status(scn, args)
+    execution = _execution(args)
     with claim(study_root(scn, args.out), force=args.force), STOP.handling_signals():
         res = run_study(scn, args.method, samples=args.samples, out_dir=args.out, resume=args.resume,
-                        execution=_execution(args))
+                        execution=execution)
     ds = res.dataset
     if "mean_mid_z" in ds:
         s = min(3, ds.sizes["span"])
@@ -214,8 +215,9 @@ def _sweep(args) -> int:
         if st["eta_h"] > 0:
             print(f"recent rate {st['rate_per_h']:.0f} runs/h: about {st['eta_h']:.1f} h to go at that rate")
         return 0
+    execution = _execution(args)
     with claim(study_root(scn, args.out), force=args.force), STOP.handling_signals():
-        res = run_sweep(scn, args.statistic, out_dir=args.out, resume=args.resume, execution=_execution(args))
+        res = run_sweep(scn, args.statistic, out_dir=args.out, resume=args.resume, execution=execution)
     ds = res.dataset
     sw = scn.sweep
     print(f"{ds.attrs['statistic']} sweep: {ds.attrs['n_done']} of {ds.attrs['n_points']} points "

@@ -47,3 +47,19 @@ def logs():
     yield msgs
     logger.removeHandler(handler)
     logger.setLevel(level)
+
+
+import tempfile  # noqa: E402
+
+
+@pytest.fixture
+def own_tmpdir(tmp_path, monkeypatch):
+    """A temporary-files folder of the test's own (``tmp_path / "tmp"``): ``tempfile`` (so the
+    FMUs' extracted folders, ``fmpy.extract``) and the processes the test starts (``TMPDIR``)
+    put their folders there, so the test can check what it left behind without seeing the
+    folders of other processes using /tmp."""
+    d = tmp_path / "tmp"
+    d.mkdir()
+    monkeypatch.setenv("TMPDIR", str(d))
+    monkeypatch.setattr(tempfile, "tempdir", str(d))
+    return d

@@ -129,7 +129,7 @@ depth = -0.02
 
 
 @pytest.mark.fmu
-def test_contact_loss_stops_with_coupling_error_and_keeps_results(fmus, tmp_path):
+def test_contact_loss_stops_with_coupling_error_and_keeps_results(fmus, tmp_path, own_tmpdir):
     scn = load_scenario(_contact_loss_scenario(tmp_path))
     res = run(scn, progress=False)
     assert not res.ok and isinstance(res.error, CouplingError)
@@ -145,7 +145,7 @@ def test_contact_loss_stops_with_coupling_error_and_keeps_results(fmus, tmp_path
 
 
 @pytest.mark.fmu
-def test_cli_reports_a_failed_run_and_exits_nonzero(fmus, tmp_path):
+def test_cli_reports_a_failed_run_and_exits_nonzero(fmus, tmp_path, own_tmpdir):
     scn = _contact_loss_scenario(tmp_path)
     out = tmp_path / "cli_out"
     res = subprocess.run([sys.executable, "-m", "master.cli", "run", str(scn), "--out", str(out),
@@ -156,7 +156,7 @@ def test_cli_reports_a_failed_run_and_exits_nonzero(fmus, tmp_path):
 
 
 @pytest.mark.fmu
-def test_bad_vehicle_config_reaches_the_user_through_the_fmu(fmus, tmp_path):
+def test_bad_vehicle_config_reaches_the_user_through_the_fmu(fmus, tmp_path, own_tmpdir):
     cfg = tmp_path / "v.toml"
     cfg.write_text("[sprung_mass]\naxles = [0.0]\nsprung_mass = 1e4\nstiffness = -5\nbogus = 3\n")
     scn = tmp_path / "s.toml"
@@ -186,17 +186,21 @@ def test_build_skips_up_to_date_and_rebuilds_on_change(tmp_path, logs):
 
 
 @pytest.mark.fmu
-def test_fmu_error_mid_run_stops_with_fmucallerror_and_keeps_results(fmus, tmp_path):
+def test_fmu_error_mid_run_stops_with_fmucallerror_and_keeps_results(fmus, tmp_path, own_tmpdir,
+                                                                       monkeypatch):
     """An FMU whose doStep fails mid-run: FMUCallError names the function, the time and
-    the status, the results so far are written and every instance and folder is freed."""
-    import glob
+    the status, the results so far are written and every instance and folder is freed (the
+    test's own temporary folder, ``own_tmpdir``, holds no extracted FMU afterwards: other
+    processes using FMUs in /tmp do not disturb it)."""
     import tempfile
-
-    before = set(glob.glob(f"{tempfile.gettempdir()}/tmp*"))
+    made, mkdtemp = [], tempfile.mkdtemp
+    monkeypatch.setattr(tempfile, "mkdtemp", lambda *a, **k: made.append(mkdtemp(*a, **k)) or made[-1])
     scn = tmp_path / "fail.toml"
     scn.write_text('[run]\ncoupling = "gauss-seidel"\n[vehicle]\nvehicle_type = "sprung_mass"\n'
                    'n_cars = 1\n[vehicle.parameters]\ndebug_fail_at = 0.05\n[bridge]\nn_spans = 1\n')
     res = run(load_scenario(scn), progress=False)
+    # the crossing's temporary folders (the two extracted FMUs) were made in own_tmpdir
+    assert len(made) >= 2 and all(Path(d).parent == own_tmpdir for d in made), made
     e = res.error
     assert isinstance(e, FMUCallError), e
     assert (e.function, e.status) == ("fmi2DoStep", 3) and e.time == pytest.approx(0.05), str(e)
@@ -205,5 +209,5 @@ def test_fmu_error_mid_run_stops_with_fmucallerror_and_keeps_results(fmus, tmp_p
     ds = xr.open_dataset(files[0])
     assert ds.attrs["steps_done"] == 50 and ds.sizes["time"] > 10
     assert "fmi2DoStep" in ds.attrs["status"]
-    leftover = set(glob.glob(f"{tempfile.gettempdir()}/tmp*")) - before
-    assert not [d for d in leftover if (Path(d) / "modelDescription.xml").exists()], leftover
+    leftover = [d for d in own_tmpdir.iterdir() if (d / "modelDescription.xml").exists()]
+    assert not leftover, leftover

@@ -155,3 +155,10 @@ def test_fault_at_random_steps_always_leaves_readable_results(fmus, tmp_path, ow
         ds = xr.load_dataset(out / "results.nc")
         assert ds.attrs["status"].startswith("failed: ") and "fmi2DoStep" in ds.attrs["status"], ds.attrs
         assert list(own_temp.iterdir()) == [], list(own_temp.iterdir())
+
+
+def test_workers_are_checked_before_anything_runs(tmp_path, capsys):
+    scn = ROOT / "scenarios" / "study_small.toml"
+    assert cli.main(["study", str(scn), "--workers", "-3", "--out", str(tmp_path / "o")]) == cli.EXIT_INPUT
+    err = capsys.readouterr().err
+    assert "workers = -3: expected 0 (serial)" in err and not (tmp_path / "o").exists(), err

@@ -80,18 +80,33 @@ def _build_one(name: str, dest: Path, info: dict) -> None:
             raise RuntimeError(f"building {dest.name} failed:\n{res.stdout}\n{res.stderr}")
 
 
-def build_fmus(dest: str | Path = DEFAULT_DEST, wheel_slots: int = 128, span_slots: int = 10,
+DEFAULT_WHEEL_SLOTS, DEFAULT_SPAN_SLOTS = 128, 10
+
+
+def _kept_slots(dest: Path) -> tuple[int, int]:
+    """The slot counts of the FMUs already in ``dest`` (a larger ``ttbi build-fmus`` is kept by
+    later runs), else the defaults."""
+    info = built_info(dest / "bridge.fmu") or {}
+    return (int(info.get("wheel_slots", DEFAULT_WHEEL_SLOTS)), int(info.get("span_slots", DEFAULT_SPAN_SLOTS)))
+
+
+def build_fmus(dest: str | Path = DEFAULT_DEST, wheel_slots: int | None = None, span_slots: int | None = None,
                force: bool = False) -> dict[str, Path]:
     """Build the vehicle and bridge FMUs into ``dest``; skip those that are up to date.
 
-    Returns {"vehicle": path, "bridge": path}, plus "vehicle_c" (the C source vehicle of
-    ``master.fmi.cbuild``) when a C compiler is available.
+    ``wheel_slots``, ``span_slots``: None keeps those of the FMUs already in ``dest`` (so the FMUs
+    of ``ttbi build-fmus --wheel-slots N`` stay N-slot FMUs when a run rebuilds them after a
+    source change), else the defaults 128 and 10. Returns {"vehicle": path, "bridge": path},
+    plus "vehicle_c" (the C source vehicle of ``master.fmi.cbuild``) when a C compiler is available.
     """
+    dest = Path(dest)
+    kept = _kept_slots(dest)
+    wheel_slots = kept[0] if wheel_slots is None else wheel_slots
+    span_slots = kept[1] if span_slots is None else span_slots
     if wheel_slots < 2 or wheel_slots % 2:
         raise ValueError(f"wheel_slots must be an even number >= 2, got {wheel_slots}")
     if span_slots < 1:
         raise ValueError(f"span_slots must be >= 1, got {span_slots}")
-    dest = Path(dest)
     dest.mkdir(parents=True, exist_ok=True)
     out = {}
     for name in FMUS:

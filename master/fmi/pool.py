@@ -14,6 +14,7 @@ import shutil
 from pathlib import Path
 
 from master.fmi.build import build_fmus
+from master.fmi.capacity import check_capacity
 from master.fmi.contract import check_bridge, check_vehicle
 from master.fmi.instance import FmuInstance
 from master.scenario.spec import Scenario
@@ -34,6 +35,7 @@ def _instantiate_pair(scn: Scenario) -> tuple[FmuInstance, FmuInstance]:
     """Both FMUs checked against the contract and instantiated; nothing leaks on failure."""
     vpath, bpath = fmu_paths(scn)
     viface, biface = check_vehicle(vpath), check_bridge(bpath)
+    check_capacity(scn, viface, biface)      # the train and the spans fit the FMUs' slots
     vf = FmuInstance(viface, "vehicle")
     try:
         vf.instantiate()

@@ -7,16 +7,14 @@ from __future__ import annotations
 import math
 import re
 import tomllib
-from dataclasses import replace
+from dataclasses import fields, replace
 from pathlib import Path
 
 from master.errors import ScenarioError
-from master.scenario.spec import (COHERENCY, COUPLINGS, CREEP_MODELS, DIMENSION_REDUCTIONS, EXCITATIONS,
-                                  IRREGULARITY_TYPES, RANDOM_COMPONENTS, RANDOM_METHODS, RECORDS,
-                                  SEISMIC_RECORDS, SPECTRA, STUDY_METHODS, SWEEP_CONTROLS, SWEEP_SECTIONS,
-                                  SWEEP_STATISTICS, VEHICLE_TYPES, AftershockSpec, BridgeSpec,
-                                  DeformationSpec, IrregularitySpec, RunSpec, Scenario, StudySpec,
-                                  SweepSpec, VehicleSpec)
+from master.scenario.spec import (SWEEP_SECTIONS, AftershockSpec, BridgeSpec, DeformationSpec,
+                                  IrregularitySpec, RunSpec, Scenario, StudySpec, SweepSpec,
+                                  VehicleSpec)
+from vehicle_fmu.trains import get_train
 
 
 _TYPES = {float: (int, float), int: (int,), str: (str,), bool: (bool,), dict: (dict,),
@@ -143,6 +141,8 @@ def scenario_from_dict(data: dict, path: str | Path = "<scenario>") -> Scenario:
                          irr, problems, where)
     aftershock = check_aftershock(_fill(AftershockSpec, get("aftershock"), "aftershock", problems, where),
                                   bridge, vehicle, run, problems, where, base)
+    check_values({"run": run, "vehicle": vehicle, "bridge": bridge, "irregularity": irr, "study": study,
+                  "deformation": deformation, "sweep": sweep, "aftershock": aftershock}, problems, where)
     if problems:
         raise ScenarioError(path, problems)
     return Scenario(str(path), run, vehicle, bridge, irr, study, deformation, sweep, aftershock=aftershock)
@@ -160,25 +160,57 @@ def _check_sections(data: dict, where: str, problems: list) -> None:
 
 
 def _vehicle_table(table: dict, where: str, problems: list) -> dict:
-    """The [vehicle] table with ``speed_kmh`` turned into ``speed`` (m/s)."""
+    """The [vehicle] table with ``speed_kmh`` turned into ``speed`` (m/s); a bad ``speed_kmh``
+    is reported as given (km/h) and left out, so that ``speed`` is not reported again."""
     vt = dict(table)
     if "speed_kmh" in vt:
         if "speed" in vt:
             problems.append(f"{where}: [vehicle] give speed (m/s) or speed_kmh, not both")
         kmh = vt.pop("speed_kmh")
-        if isinstance(kmh, (int, float)) and not isinstance(kmh, bool):
-            vt["speed"] = kmh / 3.6
-        else:
+        if not _finite(kmh):
             problems.append(f"{where}: [vehicle] speed_kmh = {kmh!r}: expected a number (km/h)")
+        elif not kmh > 0:
+            problems.append(f"{where}: [vehicle] speed_kmh = {kmh!r}: expected a finite number > 0 (km/h)")
+        else:
+            vt["speed"] = kmh / 3.6
     return vt
 
 
+# sections whose keys are the parameters of an FMU: with an external FMU (``fmu`` set) their
+# enumerated keys are that FMU's to judge (it may accept other values)
+FMU_SECTIONS = ("vehicle", "bridge")
+# enumerated keys whose values are matched case-insensitively (vehicle_fmu/trains.py)
+CASE_INSENSITIVE = {("vehicle", "train")}
+
+
+def check_values(specs: dict, problems: list, where: str) -> None:
+    """Every enumerated key of the sections ``specs`` ({section: its dataclass}): a field whose
+    metadata has ``values`` holds one of them (a list key: only items among them)."""
+    for section, spec in specs.items():
+        if section in FMU_SECTIONS and spec.fmu:
+            continue
+        for f in fields(spec):
+            allowed = f.metadata.get("values")
+            if allowed is not None:
+                _check_value(section, f.name, getattr(spec, f.name), allowed, problems, where)
+
+
+def _check_value(section: str, key: str, value, allowed: tuple, problems: list, where: str) -> None:
+    """One enumerated key (its type was checked by :func:`_fill`)."""
+    fold = (section, key) in CASE_INSENSITIVE
+    items = value if isinstance(value, list) else [value]
+    if all(_allowed(v, allowed, fold) for v in items):
+        return
+    expected = "a list of" if isinstance(value, list) else "one of"
+    problems.append(f"{where}: [{section}] {key} = {value!r}: expected {expected} "
+                    f"{', '.join(map(str, allowed))}")
+
+
+def _allowed(value, allowed: tuple, fold: bool) -> bool:
+    return value in allowed or (fold and isinstance(value, str) and value.lower() in allowed)
+
+
 def _check_study(study: StudySpec, problems: list, where: str) -> None:
-    if study.method not in STUDY_METHODS:
-        problems.append(f"{where}: [study] method = {study.method!r}: expected one of {', '.join(STUDY_METHODS)}")
-    if study.dimension_reduction not in DIMENSION_REDUCTIONS:
-        problems.append(f"{where}: [study] dimension_reduction = {study.dimension_reduction!r}: expected one "
-                        f"of {', '.join(DIMENSION_REDUCTIONS)}")
     if not 1 <= study.order <= 20:
         problems.append(f"{where}: [study] order = {study.order}: expected 1..20 Gauss-Hermite points")
     if study.samples < 2:
@@ -190,16 +222,8 @@ def _check_run(run: RunSpec, problems: list, where: str) -> None:
     _positive(problems, where, "run", run, ["coupling_tol", "coupling_max_iter"])
     if run.coupling_reuse < 0:
         problems.append(f"{where}: [run] coupling_reuse = {run.coupling_reuse}: expected >= 0")
-    if run.coupling_predictor not in (0, 1, 2):
-        problems.append(f"{where}: [run] coupling_predictor = {run.coupling_predictor!r}: "
-                        f"expected 0, 1 or 2")
-    if run.coupling_jacobian not in ("wheel", "none"):
-        problems.append(f"{where}: [run] coupling_jacobian = {run.coupling_jacobian!r}: "
-                        f"expected 'wheel' or 'none'")
     if not (run.free_vibration >= 0):
         problems.append(f"{where}: [run] free_vibration = {run.free_vibration}: expected >= 0 s")
-    if run.coupling not in COUPLINGS:
-        problems.append(f"{where}: [run] coupling = {run.coupling!r}: expected one of {', '.join(COUPLINGS)}")
     if run.macro_step > 0 and run.output_interval > 0:
         ratio = run.output_interval / run.macro_step
         if abs(ratio - round(ratio)) > 1e-9 * ratio or round(ratio) < 1:
@@ -209,9 +233,6 @@ def _check_run(run: RunSpec, problems: list, where: str) -> None:
 
 def _check_vehicle_bridge(vehicle: VehicleSpec, bridge: BridgeSpec, problems: list, where: str) -> None:
     _positive(problems, where, "vehicle", vehicle, ["speed"])
-    if not vehicle.fmu and vehicle.vehicle_type not in VEHICLE_TYPES:
-        problems.append(f"{where}: [vehicle] vehicle_type = {vehicle.vehicle_type!r}: expected one of "
-                        f"{', '.join(VEHICLE_TYPES)}")
     if vehicle.n_cars < 1:
         problems.append(f"{where}: [vehicle] n_cars = {vehicle.n_cars}: expected >= 1")
     _positive(problems, where, "bridge", bridge, ["span_length", "girder_E", "girder_A", "girder_Iy",
@@ -225,11 +246,6 @@ def _check_vehicle_bridge(vehicle: VehicleSpec, bridge: BridgeSpec, problems: li
 
 
 def _check_irregularity(irr: IrregularitySpec, problems: list, where: str) -> None:
-    if irr.type not in IRREGULARITY_TYPES:
-        problems.append(f"{where}: [irregularity] type = {irr.type!r}: expected one of "
-                        f"{', '.join(IRREGULARITY_TYPES)}")
-    if irr.direction not in ("y", "z"):
-        problems.append(f"{where}: [irregularity] direction = {irr.direction!r}: expected 'y' or 'z'")
     if irr.type in ("bump", "ramp") and not irr.length > 0:
         problems.append(f"{where}: [irregularity] length = {irr.length}: expected > 0 m")
     if irr.type == "harmonic":
@@ -239,20 +255,13 @@ def _check_irregularity(irr: IrregularitySpec, problems: list, where: str) -> No
             problems.append(f"{where}: [irregularity] x_end = {irr.x_end}: expected > x_start = {irr.x_start}")
 
     if irr.type in ("random", "kle"):
-        if irr.spectrum not in SPECTRA:
-            problems.append(f"{where}: [irregularity] spectrum = {irr.spectrum!r}: expected one of "
-                            f"{', '.join(SPECTRA)}")
-        bad = [c for c in irr.components if c not in RANDOM_COMPONENTS]
-        if bad or not irr.components:
-            problems.append(f"{where}: [irregularity] components = {irr.components!r}: expected a "
-                            f"non-empty list of {', '.join(RANDOM_COMPONENTS)}")
+        if not irr.components:   # the items: check_values
+            problems.append(f"{where}: [irregularity] components = []: expected a non-empty list")
         if not (0 < irr.lambda_min < irr.lambda_max):
             problems.append(f"{where}: [irregularity] lambda_min, lambda_max = {irr.lambda_min}, "
                             f"{irr.lambda_max}: expected 0 < lambda_min < lambda_max (m)")
         if not irr.dx > 0 or (irr.lambda_min > 0 and irr.dx > irr.lambda_min / 4):
             problems.append(f"{where}: [irregularity] dx = {irr.dx}: expected 0 < dx <= lambda_min/4")
-        if irr.method not in RANDOM_METHODS:
-            problems.append(f"{where}: [irregularity] method = {irr.method!r}: expected fft or series")
         if irr.margin < 0:
             problems.append(f"{where}: [irregularity] margin = {irr.margin}: expected >= 0 m")
     if irr.type == "kle":
@@ -320,11 +329,6 @@ def _check_sweep(sw: SweepSpec, vehicle: VehicleSpec, bridge: BridgeSpec, irr: I
             problems.append(f"{where}: [sweep] {label.rstrip('s')}_values = {values!r}: repeated values")
     if sw.curves and sw.curves == sw.x:
         problems.append(f"{where}: [sweep] x and curves are both {sw.x!r}")
-    if sw.statistic not in SWEEP_STATISTICS:
-        problems.append(f"{where}: [sweep] statistic = {sw.statistic!r}: expected one of "
-                        f"{', '.join(SWEEP_STATISTICS)}")
-    if sw.control not in SWEEP_CONTROLS:
-        problems.append(f"{where}: [sweep] control = {sw.control!r}: expected one of {', '.join(SWEEP_CONTROLS)}")
     if sw.statistic in ("npem", "mcs", "cv") and irr.type != "kle":
         problems.append(f"{where}: [sweep] statistic = {sw.statistic!r} needs [irregularity] type = 'kle' "
                         f"(got {irr.type!r}); use statistic = 'centre' for a deterministic track")
@@ -343,8 +347,6 @@ def _check_deformation(d: DeformationSpec, bridge: BridgeSpec, problems: list, w
                        base: Path) -> DeformationSpec:
     """Validate [deformation] (appending to ``problems``); resolve its file path."""
     sec = f"{where}: [deformation]"
-    if d.creep_model not in CREEP_MODELS:
-        problems.append(f"{sec} creep_model = {d.creep_model!r}: expected one of {', '.join(CREEP_MODELS)}")
     if d.creep_model != "none" and d.camber:
         problems.append(f"{sec} give camber (m) or creep_model, not both")
     if not math.isfinite(d.camber):
@@ -363,12 +365,6 @@ def _check_deformation(d: DeformationSpec, bridge: BridgeSpec, problems: list, w
                             f"< age_service (days)")
         if not 40 <= d.relative_humidity <= 100:
             problems.append(f"{sec} relative_humidity = {d.relative_humidity}: expected 40..100 (%)")
-        if d.cement_class not in ("S", "N", "R"):
-            problems.append(f"{sec} cement_class = {d.cement_class!r}: expected S, N or R")
-    if d.camber_shape not in ("parabolic", "sine"):
-        problems.append(f"{sec} camber_shape = {d.camber_shape!r}: expected parabolic or sine")
-    if d.record not in SEISMIC_RECORDS:
-        problems.append(f"{sec} record = {d.record!r}: expected one of {', '.join(SEISMIC_RECORDS)}")
     if not (math.isfinite(d.pga_g) and 0 <= d.pga_g <= 2):
         problems.append(f"{sec} pga_g = {d.pga_g}: expected 0..2 (g)")
     if d.n_motions < 1:
@@ -413,9 +409,6 @@ def check_aftershock(a: AftershockSpec, bridge, vehicle, run, problems: list, wh
         problems.append(f"{sec} pga_g = {a.pga_g}: expected 0..2 (g)")
     if not (_finite(a.vertical_ratio) and 0 <= a.vertical_ratio <= 2):
         problems.append(f"{sec} vertical_ratio = {a.vertical_ratio}: expected 0..2")
-    for key, allowed in (("record", RECORDS), ("excitation", EXCITATIONS), ("coherency", COHERENCY)):
-        if getattr(a, key) not in allowed:
-            problems.append(f"{sec} {key} = {getattr(a, key)!r}: expected one of {', '.join(allowed)}")
     if not _finite(a.start):
         problems.append(f"{sec} start = {a.start}: expected a finite time (s)")
     if not _finite(a.wave_speed):
@@ -454,3 +447,42 @@ def check_aftershock(a: AftershockSpec, bridge, vehicle, run, problems: list, wh
                                 "coupled system starts at rest: start the train further back "
                                 "([vehicle] x_front) or the motion later")
     return replace(a, path=path, path_z=path_z)
+
+
+# ---------------------------------------------------------------------------- the train's axles
+def train_axles(vehicle_type: str, n_cars, train: str, config: dict) -> tuple[int, str] | None:
+    """(axles, where they come from in the file's keys) of the train that our vehicle FMU
+    builds from its parameters and the parsed ``[vehicle] config`` (as
+    ``vehicle_fmu.factory.build_vehicle`` does: explicit ``axles`` in the config, else the
+    built-in train); None when the parameters do not name a train (the FMU reports them)."""
+    if isinstance(n_cars, bool) or not isinstance(n_cars, int) or n_cars < 1 \
+            or not isinstance(config, dict):
+        return None
+    table = config.get(vehicle_type, {}) if vehicle_type in ("moving_loads", "sprung_mass") else {}
+    if not isinstance(table, dict):
+        return None
+    if "axles" in table:
+        axles = table["axles"]
+        return (len(axles), f"[vehicle] config: [{vehicle_type}] axles: {len(axles)} axles") \
+            if isinstance(axles, list) and axles else None
+    if vehicle_type == "moving_loads":
+        name = table.get("train", train)
+        given = (f"[vehicle] config: [moving_loads] train = {name!r}" if "train" in table
+                 else f"[vehicle] train = {name!r}")
+    elif vehicle_type in ("sprung_mass", "ice3_3d"):
+        name, given = "ice3", f"[vehicle] vehicle_type = {vehicle_type!r}"
+    else:
+        return None
+    return _built_in_axles(name, n_cars, given)
+
+
+def _built_in_axles(name, n_cars: int, given: str) -> tuple[int, str] | None:
+    """The axles of the built-in train ``name``, explained after ``given`` (the key naming it)."""
+    try:
+        t = get_train(name, n_cars)
+    except (ValueError, TypeError):
+        return None
+    if t.name == "ice3":
+        return t.n_axles, (f"[vehicle] n_cars = {n_cars}: {t.n_axles} axles ({given}: the ICE-3, "
+                           f"{t.n_axles // t.n_cars} axles a car)")
+    return t.n_axles, f"{given}: {t.n_axles} axles ({t.n_cars} cars)"

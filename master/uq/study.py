@@ -205,11 +205,51 @@ def prepare_folder(folder: Path, meta: dict, points: np.ndarray, resume: bool) -
         if diff:
             hint = (" (a Monte Carlo study takes more samples of the same seed on --resume, not fewer)"
                     if size_only else "")
-            raise TtbiError(f"{folder}: cannot resume, the study differs in {', '.join(diff)}{hint}")
+            named = ", ".join(_named_difference(k, old.get(k), meta[k]) for k in diff)
+            raise TtbiError(f"{folder}: cannot resume, the study differs in {named}{hint}")
         return
     folder.mkdir(parents=True, exist_ok=True)
     atomic_write(folder / "points.npy", lambda f: np.save(f, points))
     atomic_write(mfile, lambda f: f.write(json.dumps(meta, indent=1).encode()))
+
+
+MAX_SHOWN = 12   # differing keys shown per entry of study.json
+
+
+def _named_difference(key: str, stored, now) -> str:
+    """``key``, and for a table (the ``scenario``, the ``configs``) the keys that differ in it:
+    ``scenario (vehicle.speed: 55.6 → 83.3 m/s, bridge.n_spans: 5 → 3)``."""
+    if not (isinstance(stored, dict) and isinstance(now, dict)):
+        return key
+    lines = dict_differences(stored, now)
+    if len(lines) > MAX_SHOWN:
+        lines = lines[:MAX_SHOWN] + [f"… {len(lines) - MAX_SHOWN} more"]
+    return f"{key} ({', '.join(lines)})" if lines else key
+
+
+def dict_differences(stored: dict, now: dict, prefix: str = "") -> list[str]:
+    """``"section.key: stored → now"`` for every key of the nested dicts whose value differs
+    (a key only on one side shows ``(unset)`` on the other)."""
+    out = []
+    for k in list(stored) + [k for k in now if k not in stored]:
+        a, b = stored.get(k, _UNSET), now.get(k, _UNSET)
+        name = f"{prefix}{k}"
+        if isinstance(a, dict) and isinstance(b, dict):
+            out += dict_differences(a, b, f"{name}.")
+        elif a != b:
+            out.append(f"{name}: {_shown(name, a)} → {_shown(name, b)}")
+    return out
+
+
+_UNSET = object()
+
+
+def _shown(name: str, value) -> str:
+    if value is _UNSET:
+        return "(unset)"
+    if name == "vehicle.speed" and isinstance(value, (int, float)):   # the file may say speed_kmh
+        return f"{value!r} m/s ({value * 3.6:.6g} km/h)"
+    return repr(value)
 
 
 def _extends(folder: Path, old: dict, meta: dict, points: np.ndarray) -> bool:
