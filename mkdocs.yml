@@ -23,6 +23,7 @@ nav:
   - Scenario reference: scenario-reference.md
   - FMU interface ttbi-1: interface.md
   - Coupling schemes: coupling.md
+  - Run health: health.md
   - Model notes: models.md
   - Verification: verification.md
   - Performance: performance.md

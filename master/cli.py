@@ -14,6 +14,7 @@
 from __future__ import annotations
 
 import argparse
+import json
 import logging
 import os
 import sys
@@ -94,8 +95,12 @@ def _run(args) -> int:
         print(f"  {f}")
     status = ds.attrs["status"]
     code = run_exit_status(status)
-    if code != EXIT_OK:
-        print(f"{'error' if code != EXIT_SUSPECT else 'warning'}: status {status}", file=sys.stderr)
+    if code == EXIT_SUSPECT:
+        print("warning: the result is suspect (docs/health.md):", file=sys.stderr)
+        for reason in json.loads(ds.attrs.get("health_reasons", "[]")):
+            print(f"  - {reason}", file=sys.stderr)
+    elif code != EXIT_OK:
+        print(f"error: status {status}", file=sys.stderr)
     return code
 
 

@@ -13,6 +13,7 @@ from __future__ import annotations
 import time as _time
 
 from master.cosim.exchange import Exchange
+from master.cosim.health import HealthMonitor
 from master.cosim.loop import simulate
 from master.cosim.observers import Progress, Recorder
 from master.cosim.setup import aftershock_setup, algorithm_for, run_length
@@ -21,6 +22,7 @@ from master.excitation.composite import make_profile
 from master.fmi.pool import InstancePool, fresh_pair
 from master.fmi.slaves import FmuBridge, FmuVehicle
 from master.results.dataset import Result, to_dataset
+from master.results.health import assess
 from master.scenario.resolve import bridge_parameters, vehicle_parameters
 from master.scenario.spec import Scenario
 
@@ -43,7 +45,8 @@ def run(scn: Scenario, xi=None, *, field=None, pool: InstancePool | None = None,
     every = int(round(scn.run.output_interval / h))
     support, safety = aftershock_setup(scn, every)   # ground motion, Q/P, ΔP/P, first exceedance
     rec = Recorder(every)
-    watchers = [rec, Progress(scn.run.name, enabled=progress), *([safety] if safety else []), *observers]
+    health = HealthMonitor()   # run health (issue 18): judged by assess below
+    watchers = [rec, health, Progress(scn.run.name, enabled=progress), *([safety] if safety else []), *observers]
     alg = algorithm_for(scn)
     error = None
     with (pool.lease(scn) if pool is not None else fresh_pair(scn)) as pair:
@@ -63,4 +66,5 @@ def run(scn: Scenario, xi=None, *, field=None, pool: InstancePool | None = None,
     for key in ("iterations", "rollbacks", "max_sweeps"):
         if hasattr(alg, key):
             ds.attrs[f"coupling_{key}"] = int(getattr(alg, key))
+    ds = assess(scn, health, ds)[0]   # ds.attrs["status"]: ok, suspect: ..., failed: ...
     return Result(ds, error is None, error, wall)

@@ -26,7 +26,9 @@ class Exchange:
     """The coupling graph between one vehicle slave and one bridge slave.
 
     Holds the latest outputs of both (``wheels`` (5, nw), ``cars`` (2, nc), ``rail``
-    (4, nw), ``spans`` (4, ns)) and the vehicle input buffer ``u`` (8, nw).
+    (4, nw), ``spans`` (4, ns)) and the vehicle input buffer ``u`` (8, nw). What each side
+    last received, for observers (read only): ``vehicle_rail`` (4, nw), the rail state
+    handed to the vehicle; ``bridge_forces`` (2, nw), the Fy, Fz handed to the bridge.
     """
 
     X_CHECK_EVERY = 50  # steps between checks of the vehicle's reported wheel positions
@@ -74,6 +76,7 @@ class Exchange:
             if self.support is not None:
                 b.set_support(self.support.at(self.t0))
             b.set_inputs(self.x0, wheels[1], wheels[2])
+            self._sent_forces = wheels[1:3].copy()
             new, _ = b.get_outputs()
             change = np.max(np.abs(new[:2] - rail[:2])) if nw else 0.0
             rail = new.copy()
@@ -109,6 +112,17 @@ class Exchange:
         if self.support is not None:
             self.bridge.set_support(self.support.at(self.time(n_next)))
         self.bridge.set_inputs(self.x_at(n_next), w[1], w[2])
+        self._sent_forces = w[1:3].copy()
+
+    @property
+    def vehicle_rail(self) -> np.ndarray:
+        """The rail state (rail_y, rail_z, rail_vy, rail_vz) last handed to the vehicle, (4, nw)."""
+        return self.u[:4]
+
+    @property
+    def bridge_forces(self) -> np.ndarray:
+        """The forces (Fy, Fz) by wheel on rail last handed to the bridge, (2, nw)."""
+        return self._sent_forces
 
     def read_vehicle(self) -> None:
         self.wheels, self.cars = self.vehicle.get_outputs()

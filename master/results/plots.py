@@ -14,7 +14,11 @@ CAR_BODY_LIMIT = 1.3  # m/s², car-body acceleration limit quoted by the paper (
 
 
 def _title(ds):
-    return f"{ds.attrs.get('scenario_file', '')}  ({ds.attrs.get('status', '')[:60]})"
+    """The scenario file and the run's status (``ok``, ``suspect: ...``, ``failed: ...``;
+    long reasons cut at 110 characters)."""
+    status = " ".join(str(ds.attrs.get("status", "")).split())
+    status = status if len(status) <= 110 else status[:109] + "…"
+    return f"{ds.attrs.get('scenario_file', '')}\nstatus: {status}"
 
 
 def plot_spans(ds: xr.Dataset, out: Path) -> list[Path]:
