@@ -33,8 +33,9 @@ from master.crossing import run
 from master.studies.irregularity_report import irregularity_report
 from master.studies.track_deformation_report import report
 from master.fmi.build import build_fmus
-from master.fmi.contract import check_fmu
 from master.fmi.instance import exit_process
+from master.fmi.pool import POOL
+from master.fmi import validate as fmu_check
 from master.results.folder import claim
 from master.results.safety import report_lines
 from master.results.write import write_results
@@ -272,15 +273,9 @@ def _contact_geometry(args) -> int:
 
 
 def _validate(args) -> int:
-    from fmpy.validation import validate_fmu
-
-    problems = validate_fmu(args.fmu)
-    for p in problems:
-        print(f"fmpy validate: {p}")
-    iface = check_fmu(args.fmu)
-    print(f"{args.fmu}: {iface.role} FMU meets interface ttbi-1 "
-          f"({iface.n_slots} wheel slots, {iface.n_groups} {'car' if iface.role == 'vehicle' else 'span'} slots)")
-    return 1 if problems else 0
+    report = fmu_check.validate(args.fmu, static=args.static, timeout=args.timeout)
+    print("\n".join(fmu_check.report_lines(report)))
+    return fmu_check.exit_code(report)
 
 
 def _export_ssp(args) -> int:
@@ -418,8 +413,11 @@ def _add_tool_commands(sub, common) -> None:
     am.add_argument("--out", help="output folder (default: ./out/<run name>_map)")
     am.add_argument("--force", action="store_true", help="write into --out even if another run holds it")
     am.set_defaults(func=_aftershock_map)
-    v = sub.add_parser("validate-fmu", parents=[common], help="check an FMU with fmpy validate and against the ttbi-1 contract")
+    v = sub.add_parser("validate-fmu", parents=[common], help="check an FMU: archive, fmpy validate, the ttbi-1 contract, then load and step it in a child process")
     v.add_argument("fmu")
+    v.add_argument("--static", action="store_true",
+                   help="check the file only: do not load, instantiate or step the binary")
+    v.add_argument("--timeout", type=float, default=60.0, help="s, time limit of the check run (child process)")
     v.set_defaults(func=_validate)
     e = sub.add_parser("export-ssp", parents=[common], help="write the scenario's vehicle-bridge system as an SSP 1.0 archive")
     _scenario_argument(e)
@@ -493,7 +491,9 @@ def main(argv=None) -> int:
 def entry() -> None:
     """The ``ttbi`` console script: ``main`` and then ``master.fmi.instance.exit_process`` (the exit
     status of the command, without the interpreter teardown once an FMU was loaded)."""
-    exit_process(main())
+    code = main()
+    POOL.forget_files()    # exit_process skips atexit: remove the pooled FMUs' extracted folders here
+    exit_process(code)
 
 
 if __name__ == "__main__":

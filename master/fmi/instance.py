@@ -11,7 +11,10 @@ from __future__ import annotations
 
 import ctypes
 import itertools
+import os
+import re
 import shutil
+import tempfile
 from collections import deque
 from pathlib import Path
 
@@ -21,7 +24,7 @@ from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFr
                        fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2False, fmi2True)
 
 from master.fmi.contract import Interface
-from master.errors import FMUCallError
+from master.errors import FMUCallError, TtbiError
 
 _STATUS_ERROR = 2  # fmi2Discard and worse stop the run; warnings pass
 _libc = ctypes.CDLL(None)
@@ -118,21 +121,48 @@ class FmuInstance:
         self.name = Path(interface.path).name
         self.instance_name = f"{instance_name or interface.role}-{next(_SERIAL)}"
         self._own_dir = unzipdir is None
-        self.unzipdir = str(unzipdir) if unzipdir else extract(interface.path)
         self.log = deque(maxlen=200)
         self.error_logged = False
         self.time: float | None = None
         self.component = None
-        md = interface.model_description
-        self._slave = FMU2Slave(guid=md.guid, unzipDirectory=self.unzipdir,
-                                modelIdentifier=md.coSimulation.modelIdentifier,
-                                instanceName=self.instance_name)
-        global _LOADED
-        _LOADED = True
+        self.unzipdir = str(unzipdir) if unzipdir else tempfile.mkdtemp(prefix="ttbi-fmu-")
+        self._slave = self._load()
         self._raw = self._slave._functions
         self._callbacks = self._make_callbacks()
 
     # --- lifetime ------------------------------------------------------------------------
+    def _load(self) -> FMU2Slave:
+        """Extract the FMU (into our own folder) and load its binary; on failure return to the
+        working directory, remove the folder and raise one TtbiError with the reason (fmpy's
+        internals are no help)."""
+        global _LOADED
+        md = self.interface.model_description
+        cwd = os.getcwd()
+        try:
+            if self._own_dir:
+                extract(self.interface.path, unzipdir=self.unzipdir)
+            slave = FMU2Slave(guid=md.guid, unzipDirectory=self.unzipdir,
+                              modelIdentifier=md.coSimulation.modelIdentifier,
+                              instanceName=self.instance_name)
+        except Exception as exc:  # noqa: BLE001 - fmpy raises plain exceptions (bad zip, dlopen)
+            os.chdir(cwd)  # fmpy changed into binaries/<platform> and stays there when loading fails
+            reason = str(exc).replace(self.unzipdir + os.sep, "") or type(exc).__name__
+            # fmpy: "Failed to load shared library L. L: <dlerror>" -> "L: <dlerror>"
+            reason = re.sub(r"Failed to load shared library (\S+)\. \1: ", r"\1: ", reason)
+            self._remove_files()
+            raise TtbiError(f"{self.interface.path}: cannot load the FMU: {reason}") from None
+        except BaseException:  # an interrupt: no folder left behind either
+            os.chdir(cwd)
+            self._remove_files()
+            raise
+        _LOADED = True
+        return slave
+
+    def _remove_files(self) -> None:
+        if self._own_dir and self.unzipdir:
+            shutil.rmtree(self.unzipdir, ignore_errors=True)
+            self.unzipdir = None
+
     def _make_callbacks(self):
         # fmpy's varargs-formatting proxy keeps one logger per process, so every instance
         # gets the same Python logger, which files each message by the instance name.
@@ -175,9 +205,7 @@ class FmuInstance:
             self._slave = None
         finally:
             _LOGS.pop(self.instance_name, None)
-            if self._own_dir and self.unzipdir:
-                shutil.rmtree(self.unzipdir, ignore_errors=True)
-                self.unzipdir = None
+            self._remove_files()
 
     # --- status --------------------------------------------------------------------------
     def fail(self, function: str, status: int):
