@@ -25,6 +25,8 @@ nav:
   - Coupling schemes: coupling.md
   - Run health: health.md
   - Model notes: models.md
+  - ICE-3 3D vehicle: vehicle-3d.md
+  - Wheel–rail contact: contact.md
   - Verification: verification.md
   - Performance: performance.md
   - Known approximations: approximations.md
