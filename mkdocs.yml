@@ -29,6 +29,7 @@ nav:
   - Wheel–rail contact: contact.md
   - Verification: verification.md
   - Performance: performance.md
+  - Studies on many machines: cluster.md
   - Known approximations: approximations.md
   - Architecture and layout: architecture.md
   - Changelog: changelog.md

@@ -61,6 +61,7 @@ from master.scenario.load import sweep_target
 from master.uq.study import scenario_key, config_record, with_configs
 from master.excitation.irregularity import random_field
 from master.fmi.pool import fmu_paths
+from master.fmi.shipping import pack
 from master.scenario.spec import SweepSpec
 from master.uq.executor import Execution, run_points
 from master.uq.mcs import NpemSurrogate, cv_moments, load_histories
@@ -223,9 +224,10 @@ def planned_crossings(scn: Scenario, statistic: str, dim: int) -> str:
             f"(controls shared with other sweeps are run once)")
 
 
-def _centre_crossing(scn, xi, *, scenarios, dim, field=None):
-    """Point ``int(xi[0])`` of the sweep at ξ = 0 (module level: Dask pickles it)."""
-    return crossing(scenarios[int(xi[0])], np.zeros(dim), field)
+def _centre_crossing(scn, xi, *, scenarios, dim, field=None, fmus=None):
+    """Point ``int(xi[0])`` of the sweep at ξ = 0 (module level: Dask pickles it); ``fmus``:
+    the FMUs shipped as bytes to Dask workers."""
+    return crossing(scenarios[int(xi[0])], np.zeros(dim), field, fmus)
 
 
 @dataclass
@@ -258,8 +260,10 @@ def _centre_points(scn, pts, scns, folder, points, field, execution, values, fai
     sw = scn.sweep
     fmu_paths(scn)
     fn = functools.partial(_centre_crossing, scenarios=scns, dim=field.dim if field is not None else 0)
-    run_points(scn, points, folder, fn=fn, desc=f"{scn.run.name} sweep", execution=execution,
-               fn_kwargs={"field": field} if field is not None else {})
+    kwargs = {"field": field} if field is not None else {}
+    if execution.workers != 0 or execution.scheduler:
+        kwargs["fmus"] = pack(scn)        # the points' FMUs are the scenario's (only x/curves vary)
+    run_points(scn, points, folder, fn=fn, desc=f"{scn.run.name} sweep", execution=execution, fn_kwargs=kwargs)
     for i in range(len(pts)):
         p = sample_path(folder, i)
         if p.is_file():

@@ -35,6 +35,7 @@ import xarray as xr
 from master.crossing import run
 from master.errors import TtbiError
 from master.fmi.pool import POOL
+from master.fmi.shipping import FmuPack, pack
 from master.results.dataset import PEAK_VARS, SAFETY_PEAK_VARS
 from master.scenario.spec import Scenario
 from master.uq.executor import Execution, run_points
@@ -48,7 +49,7 @@ from master.uq.npem import design, max_response, moments
 log = logging.getLogger(__name__)
 
 
-def crossing(scn: Scenario, xi, field=None) -> Sample:
+def crossing(scn: Scenario, xi, field=None, fmus: FmuPack | None = None) -> Sample:
     """One crossing of scenario ``scn`` on the track of the random field at ``xi`` (dim,):
     ``master.crossing.run`` with this process's pooled FMU instances (reset per call).
 
@@ -56,7 +57,10 @@ def crossing(scn: Scenario, xi, field=None) -> Sample:
     monitored quantities (``master.results.dataset.PEAK_VARS``, and the safety indices where
     the scenario records them); raises ``SampleError`` when the run stops early. ``field``:
     the scenario's ``random_field``, computed once by the study and shipped to the workers, so
-    that every sample of a study uses one field, bit for bit, wherever it runs."""
+    that every sample of a study uses one field, bit for bit, wherever it runs; ``fmus``: the
+    FMUs shipped as bytes (Dask studies), used instead of the scenario's paths."""
+    if fmus is not None:
+        scn = fmus.scenario(scn)
     res = run(scn, xi, field=field, pool=POOL)
     if not res.ok:
         raise SampleError(f"crossing stopped at step {res.dataset.attrs['steps_done']}: {res.error}") from res.error
@@ -134,6 +138,8 @@ def run_study(scn: Scenario, method: str | None = None, *, samples: int | None =
         atomic_write(field_path, lambda f: pickle.dump(fn_kwargs["field"], f))
     if fn is crossing:
         fmu_paths(scn)   # build once here, not racing in the workers
+        if execution.workers != 0 or execution.scheduler:
+            fn_kwargs["fmus"] = pack(scn)    # workers need no shared file system (master.fmi.shipping)
     info = run_points(scn, points, folder, fn=fn, fn_kwargs=fn_kwargs, desc=f"{scn.run.name} {method}",
                       execution=execution)
     ds = combine(folder, points, des, meta)
