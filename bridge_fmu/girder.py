@@ -29,12 +29,11 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 import scipy.sparse
-import scipy.sparse.linalg
 
 from bridge_fmu.beam import (LATERAL, VERTICAL, VERTICAL_SIGN, beam_consistent_mass,
                              beam_stiffness)
 from bridge_fmu.interface import GIRDER_FIELDS, PARAMETERS
-from bridge_fmu.newmark import NewmarkAverageAcceleration, WheelStateMixin
+from bridge_fmu.newmark import NewmarkAverageAcceleration, WheelStateMixin, spd_solver
 
 DOF_PER_NODE = 6
 UX, UY, UZ, RX, RY, RZ = range(6)
@@ -268,7 +267,7 @@ class GirderBridge(WheelStateMixin):
         masking."""
         self._integrator = NewmarkAverageAcceleration(
             self.M, self.K, self.C, permc_spec="NATURAL",          # DOFs numbered along the band
-            pad=1)
+            pad=1)                                  # QDLDL when installed (newmark.spd_solver)
         self._uv_flat = self._integrator.state_buffer[:2].reshape(-1)   # a view
         self._K_solve = None
 
@@ -413,7 +412,7 @@ class GirderBridge(WheelStateMixin):
         """Set the state to the static solution K u = F(x, Fy, Fz), v = a = 0."""
         F = self.load_vector(x, Fy, Fz)
         if self._K_solve is None:
-            self._K_solve = scipy.sparse.linalg.splu(self.K.tocsc()).solve
+            self._K_solve = spd_solver(self.K, permc_spec="NATURAL")
         u = self._K_solve(F)
         zero = np.zeros(self.n_dof)
         self._integrator.set_state((u, zero, zero))

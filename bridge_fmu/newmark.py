@@ -1,12 +1,20 @@
 """Newmark average-acceleration integrator (γ = 1/2, β = 1/4) for ``M a + C v + K u = f(t)``.
 
 Implicit, unconditionally stable, second-order accurate, no numerical damping (the trapezoidal
-rule). The effective matrix ``K + 4/h² M + 2/h C`` is factorised once per step size h
-(``scipy.sparse.linalg.splu`` for sparse matrices, ``scipy.linalg.cho_factor`` for dense ones) and
-reused for every step with that h.
+rule). The effective matrix ``K + 4/h² M + 2/h C`` is factorised once per step size h and
+reused for every step with that h: sparse matrices by ``spd_solver`` (QDLDL's sparse LDLᵀ with
+its AMD ordering when the ``qdldl`` package is installed, else SuperLU), dense ones by
+``scipy.linalg.cho_factor``.
+
+Sparse solver choice (issue 23, the paper bridge's effective matrix, 15 042 DOFs, 97 262
+non-zeros, CPU ms per solve on a 2-core AMD EPYC): QDLDL 0.66, SuperLU MMD_AT_PLUS_A 1.34,
+NATURAL 1.93, COLAMD 1.95, MMD_ATA 2.23, RCM + NATURAL 2.95, banded Cholesky (natural
+numbering, bandwidth 64) 1.15, after RCM (bandwidth 76) 1.76 (``tests/bench_crossing.py
+--solvers``). QDLDL installs from manylinux wheels; SuperLU stays the fallback.
 
 Call order: construct → ``initialize(f0, u0, v0)`` (or ``set_state``) → ``prepare(h)`` (optional,
-``step`` prepares on first use) → ``step(f_next)`` repeatedly. Only numpy/scipy (shipped in the FMU).
+``step`` prepares on first use) → ``step(f_next)`` repeatedly. Only numpy/scipy (shipped in the FMU)
+and, optionally, qdldl.
 """
 
 from __future__ import annotations
@@ -18,6 +26,42 @@ import scipy.linalg
 import scipy.sparse
 import scipy.sparse.linalg
 
+try:        # optional dependency: the faster sparse LDLᵀ (pip install qdldl)
+    import qdldl
+except ImportError:         # SuperLU (scipy) is the fallback
+    qdldl = None
+
+SOLVERS = ("auto", "qdldl", "superlu")
+
+
+def spd_solver(A, *, permc_spec: str = "MMD_AT_PLUS_A", solver: str = "auto"):
+    """A function ``b -> A⁻¹ b`` for a sparse symmetric positive definite A (n, n).
+
+    solver: "qdldl" (QDLDL's LDLᵀ with its built-in AMD ordering; no pivoting, stable for
+    SPD matrices), "superlu" (scipy's SuperLU with the column ordering ``permc_spec`` and
+    diagonal pivots, symmetric mode), or "auto": QDLDL when the package is installed, else
+    SuperLU. Explicit zeros of A are dropped first (they only cost time). Both are exact up
+    to round-off (``tests/test_bridge_solver.py``).
+    """
+    if solver not in SOLVERS:
+        raise ValueError(f"solver={solver!r}: expected one of {list(SOLVERS)}")
+    if solver == "qdldl" and qdldl is None:
+        raise ImportError("solver='qdldl' needs the qdldl package (pip install qdldl)")
+    A = scipy.sparse.csc_matrix(A, dtype=float, copy=True)
+    A.eliminate_zeros()
+    A.sort_indices()
+    if solver != "superlu" and qdldl is not None:
+        return qdldl.Solver(A).solve
+    return scipy.sparse.linalg.splu(A, permc_spec=permc_spec, diag_pivot_thresh=0.0,
+                                    options={"SymmetricMode": True}).solve
+
+
+def _sparse(A):
+    """CSR float copy of A without explicit zeros (they only cost time in products)."""
+    A = scipy.sparse.csr_matrix(A, dtype=float, copy=True)
+    A.eliminate_zeros()
+    return A
+
 
 class NewmarkAverageAcceleration:
     """Average-acceleration Newmark stepper; state is ``(u, v, a)``, each shape (n,).
@@ -26,17 +70,19 @@ class NewmarkAverageAcceleration:
     semi-definite. C: same kind, or None for no damping. Arrays are float64.
     """
 
-    def __init__(self, M, K, C=None, *, permc_spec: str = "COLAMD", pad: int = 0):
-        # permc_spec: SuperLU column ordering for sparse matrices. "NATURAL" is best (fastest
-        # solves, no fill outside the band) when the DOFs are already numbered along a band.
-        # pad: extra always-zero entries after each of u, v, a in ``state_buffer`` (a caller can
-        # point gather indices of constrained DOFs at them).
+    def __init__(self, M, K, C=None, *, permc_spec: str = "COLAMD", pad: int = 0,
+                 solver: str = "auto"):
+        # solver, permc_spec: the sparse solver of ``spd_solver`` and SuperLU's column ordering
+        # (used when SuperLU solves). pad: extra always-zero entries after each of u, v, a in
+        # ``state_buffer`` (a caller can point gather indices of constrained DOFs at them).
+        if solver not in SOLVERS:
+            raise ValueError(f"solver={solver!r}: expected one of {list(SOLVERS)}")
         self.permc_spec = permc_spec
+        self.solver = solver
         self.sparse = scipy.sparse.issparse(M) or scipy.sparse.issparse(K)
         if self.sparse:
-            self.M = scipy.sparse.csr_matrix(M, dtype=float)
-            self.K = scipy.sparse.csr_matrix(K, dtype=float)
-            self.C = None if C is None else scipy.sparse.csr_matrix(C, dtype=float)
+            self.M, self.K = _sparse(M), _sparse(K)
+            self.C = None if C is None else _sparse(C)
         else:
             self.M = np.asarray(M, dtype=float)
             self.K = np.asarray(K, dtype=float)
@@ -83,10 +129,8 @@ class NewmarkAverageAcceleration:
         if self.C is not None:
             Keff = Keff + c2 * self.C
         if self.sparse:
-            # Keff is symmetric positive definite: diagonal pivots are stable.
-            self._solve = scipy.sparse.linalg.splu(
-                scipy.sparse.csc_matrix(Keff), permc_spec=self.permc_spec,
-                diag_pivot_thresh=0.0, options={"SymmetricMode": True}).solve
+            # Keff is symmetric positive definite: no pivoting needed.
+            self._solve = spd_solver(Keff, permc_spec=self.permc_spec, solver=self.solver)
         else:
             cf = scipy.linalg.cho_factor(Keff)
             self._solve = lambda b, _cf=cf: scipy.linalg.cho_solve(_cf, b, check_finite=False)
@@ -97,7 +141,11 @@ class NewmarkAverageAcceleration:
             z = (scipy.sparse.csr_matrix((self.n, self.pad)) if self.sparse
                  else np.zeros((self.n, self.pad)))
             blocks = [blocks[0], z, blocks[1], z, blocks[2], z]
-        self._B = (scipy.sparse.hstack(blocks).tocsr() if self.sparse else np.hstack(blocks))
+        if self.sparse:
+            self._B = scipy.sparse.hstack(blocks).tocsr()
+            self._B.eliminate_zeros()    # one CSR product per step, structural non-zeros only
+        else:
+            self._B = np.hstack(blocks)
         self._h, self._c2 = h, c2
         self._rhs_state = None
 
@@ -109,7 +157,7 @@ class NewmarkAverageAcceleration:
         if self.C is not None:
             r = r - self.C @ v0
         if self.sparse:
-            a0 = scipy.sparse.linalg.splu(scipy.sparse.csc_matrix(self.M)).solve(r)
+            a0 = spd_solver(self.M, permc_spec=self.permc_spec, solver=self.solver)(r)
         else:
             a0 = scipy.linalg.cho_solve(scipy.linalg.cho_factor(self.M), r)
         self.set_state((u0, v0, a0))

@@ -117,8 +117,10 @@ class Assembler:
         r, c, v = self.parts[name]
         if not r:
             return scipy.sparse.csr_matrix((ndof, ndof))
-        return scipy.sparse.coo_matrix((np.concatenate(v), (np.concatenate(r), np.concatenate(c))),
-                                       shape=(ndof, ndof)).tocsr()
+        A = scipy.sparse.coo_matrix((np.concatenate(v), (np.concatenate(r), np.concatenate(c))),
+                                    shape=(ndof, ndof)).tocsr()
+        A.eliminate_zeros()     # the element matrices' zeros (issue 23: 245 710 in K, 204 810 in M)
+        return A
 
 
 # ============================================================================ step 2: elements
@@ -329,7 +331,9 @@ def rayleigh(p: SlabParams) -> tuple[tuple[float, float], tuple[float, float]]:
 
 def damping(system: ReducedSystem, alpha: float, beta: float) -> scipy.sparse.csr_matrix:
     """C (n, n) = the layer dampers + α M_s + β K_s (girders and piers only)."""
-    return (system.C_layers + alpha * system.Ms + beta * system.Ks).tocsr()
+    C = (system.C_layers + alpha * system.Ms + beta * system.Ks).tocsr()
+    C.eliminate_zeros()
+    return C
 
 
 __all__ = ["Assembler", "LAYER_DAMPING_HZ", "ReducedSystem", "add_bearings", "add_connection",

@@ -10,12 +10,11 @@ tables. The model overview, conventions and modelling choices are in the package
 from __future__ import annotations
 
 import numpy as np
-import scipy.sparse
 import scipy.sparse.linalg
 
 from bridge_fmu.beam import LATERAL, VERTICAL, VERTICAL_SIGN
 from bridge_fmu.interface import SUPPORT_MODES
-from bridge_fmu.newmark import NewmarkAverageAcceleration, WheelStateMixin
+from bridge_fmu.newmark import NewmarkAverageAcceleration, WheelStateMixin, spd_solver
 from bridge_fmu.slab.assembly import ReducedSystem, assemble, constrain, damping, rayleigh
 from bridge_fmu.slab.mesh import DOF, UX, UY, UZ, SlabMesh, build_mesh
 from bridge_fmu.slab.params import SlabParams, SlabParamsError
@@ -46,7 +45,10 @@ class SlabTrackBridge(WheelStateMixin):
 
     _row_sum = _ROW_SUM   # (4, gather rows) -> ry, rz, rvy, rvz
 
-    def __init__(self, params: SlabParams, n_slots: int, *, permc_spec: str = "MMD_AT_PLUS_A"):
+    def __init__(self, params: SlabParams, n_slots: int, *, permc_spec: str = "MMD_AT_PLUS_A",
+                 solver: str = "auto"):
+        # solver: "auto" (QDLDL if installed, else SuperLU), "qdldl" or "superlu"; permc_spec:
+        # SuperLU's ordering (MMD_AT_PLUS_A: the fastest SuperLU solves here, issue 23)
         _check(params, n_slots)
         self.params = params
         self.n_slots = int(n_slots)
@@ -57,7 +59,7 @@ class SlabTrackBridge(WheelStateMixin):
         self._set_system(system)
         self.rayleigh_frequencies, self.rayleigh_coefficients = rayleigh(params)   # 4 damp
         self.C = damping(system, *self.rayleigh_coefficients)
-        self._factorise(permc_spec)                                 # 5 factorise
+        self._factorise(permc_spec, solver)                         # 5 factorise
         self._wheel_tables(mesh)                                    # 6 wheel mapping
         self._monitor_tables(mesh)                                  # 7 monitors
         self._support = None         # support-motion influence (enable_support_motion)
@@ -89,13 +91,13 @@ class SlabTrackBridge(WheelStateMixin):
         # base node), ordered y of supports 0..n, then z of supports 0..n: support motion
         self._K_fg, self._M_fg = system.K_fg, system.M_fg
 
-    def _factorise(self, permc_spec: str) -> None:
+    def _factorise(self, permc_spec: str, solver: str) -> None:
         """Step 5: the Newmark integrator on (M, C, K); its effective matrix is factorised
         per step size in ``prepare``, K itself on the first ``static_displacement``. State
         buffer (3, n + 1): u, v, a with an always-zero pad column (constrained DOFs)."""
-        self.permc_spec = permc_spec
-        self._integrator = NewmarkAverageAcceleration(self.M, self.K, self.C,
-                                                      permc_spec=permc_spec, pad=1)
+        self.permc_spec, self.solver = permc_spec, solver
+        self._integrator = NewmarkAverageAcceleration(self.M, self.K, self.C, pad=1,
+                                                      permc_spec=permc_spec, solver=solver)
         self._uv_flat = self._integrator.state_buffer[:2].reshape(-1)
         self._buf = self._integrator.state_buffer
         self._K_solve = None
@@ -240,9 +242,7 @@ class SlabTrackBridge(WheelStateMixin):
     def static_displacement(self, F) -> np.ndarray:
         """u = K⁻¹ F (reduced DOFs), K factorised on first use."""
         if self._K_solve is None:
-            self._K_solve = scipy.sparse.linalg.splu(
-                self.K.tocsc(), permc_spec=self.permc_spec, diag_pivot_thresh=0.0,
-                options={"SymmetricMode": True}).solve
+            self._K_solve = spd_solver(self.K, permc_spec=self.permc_spec, solver=self.solver)
         return self._K_solve(np.asarray(F, dtype=float))
 
     def step(self, h: float, x, Fy, Fz, ground=None) -> None:
