@@ -25,6 +25,11 @@ or "multiple" (slab track only, see ``SlabTrackBridge.enable_support_motion``), 
 lines i = 1 (first abutment) … n_spans + 1 (last abutment), at the end of the step like the
 wheel inputs; "uniform" reads support[1] only. With support motion every output (rail under
 the wheels, monitors) is TOTAL motion; the ground must be at rest during initialization.
+
+Extension (issue 23, rail flexibility): outputs ``wheel[k].c_yy`` … ``wheel[k].cvp_zz``
+(``bridge_fmu.interface.FLEX_ROWS``, after the support inputs): d rail / d F under each wheel
+for the NEXT step (same h, wheels moved on at their speed), from ``bridge_fmu.flexibility``;
+0 until the first step.
 """
 from __future__ import annotations
 
@@ -39,14 +44,17 @@ if (Path(__file__).parent / "slavemodule.txt").exists():
 import numpy as np  # noqa: E402
 from pythonfmu import Fmi2Causality  # noqa: E402
 
+from bridge_fmu.flexibility import RailFlexibility  # noqa: E402
 from bridge_fmu.girder import GirderBridge, GirderParams  # noqa: E402
 from bridge_fmu.interface import (DEFAULT_SLOTS, DEFAULT_SPAN_SLOTS,  # noqa: E402
-                                  EXTRA_SPAN_OUTPUTS, INTEGER_PARAMS, OTHER_PARAM_ORDER,
+                                  EXTRA_SPAN_OUTPUTS, FLEX_ROWS, FLEX_UNITS,
+                                  INTEGER_PARAMS, OTHER_PARAM_ORDER,
                                   REAL_PARAMS, SPAN, SPAN_OUTPUTS, STRING_PARAMS, SUPPORT,
                                   SUPPORT_INPUTS, SUPPORT_MODES, SUPPORT_UNITS, TRACK_OUTPUTS,
                                   TRACKS, WHEEL, WHEEL_INPUTS, WHEEL_OUTPUTS, block_format)
 from bridge_fmu.slab import SlabParams, SlabTrackBridge  # noqa: E402
-from vehicle_fmu.fmi_base import INTERFACE_VERSION, VectorSlave, read_build_info  # noqa: E402
+from vehicle_fmu.fmi_base import (INTERFACE_VERSION, SI_UNITS, VectorSlave,  # noqa: E402
+                                  read_build_info)
 
 
 class TtbiBridge(VectorSlave):
@@ -54,6 +62,32 @@ class TtbiBridge(VectorSlave):
 
     author = "ttbi"
     description = "ttbi bridge-track FMU (interface ttbi-1)"
+    # unit and description of each Real by its short name (fmi_base._declare_real)
+    VARIABLE_DOCS = {
+        "span_length": ("m", None), "pier_height": ("m", None), "bridge_start": ("m", None),
+        "girder_E": ("Pa", None), "girder_A": ("m2", None), "girder_Iy": ("m4", None),
+        "girder_Iz": ("m4", None), "girder_rho": ("kg/m3", None), "damping_ratio": ("1", None),
+        "x": ("m", "x of the wheel (from the vehicle)"),
+        "Fy": ("N", "lateral force applied by the wheel to the rail (from the vehicle)"),
+        "Fz": ("N", "vertical force applied by the wheel to the rail (from the vehicle; static < 0)"),
+        "rail_y": ("m", "lateral rail displacement under the wheel"),
+        "rail_z": ("m", "vertical rail displacement under the wheel"),
+        "rail_vy": ("m/s", "lateral rail velocity under the wheel"),
+        "rail_vz": ("m/s", "vertical rail velocity under the wheel"),
+        "mid_y": ("m", "girder lateral displacement at mid-span (girder axis)"),
+        "mid_z": ("m", "girder vertical displacement at mid-span (girder axis)"),
+        "mid_ay": ("m/s2", "girder lateral acceleration at mid-span"),
+        "mid_az": ("m/s2", "girder vertical acceleration at mid-span"),
+        "pier_top_x": ("m", "longitudinal displacement of the pier top at the end of the span"),
+        "pier_top_y": ("m", "lateral displacement of the pier top at the end of the span"),
+        "rail_mid_z": ("m", "vertical displacement of the rails (mean) at mid-span"),
+        "rail_mid_az": ("m/s2", "vertical acceleration of the rails (mean) at mid-span"),
+        "slab_mid_z": ("m", "vertical displacement of the track slab axis at mid-span"),
+        "slab_mid_az": ("m/s2", "vertical acceleration of the track slab axis at mid-span"),
+        "track_x_start": ("m", None), "track_x_end": ("m", None),
+        "ug_y": ("m", None), "ug_z": ("m", None), "vg_y": ("m/s", None), "vg_z": ("m/s", None),
+        "ag_y": ("m/s2", None), "ag_z": ("m/s2", None),
+    }
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
@@ -90,6 +124,7 @@ class TtbiBridge(VectorSlave):
                                    "abutment)")
                for name in SUPPORT_INPUTS]
         self._support_slice = slice(sup[0].start, sup[-1].stop)
+        self._declare_flexibility()
         self._finish_reals()
         for name in OTHER_PARAM_ORDER:
             if name in INTEGER_PARAMS:
@@ -97,6 +132,32 @@ class TtbiBridge(VectorSlave):
             else:
                 default, desc = STRING_PARAMS[name]
                 self._param_string(name, INTERFACE_VERSION if default is None else default, desc)
+
+    def _declare_flexibility(self):
+        """Extension (issue 23): the rail's flexibility under each wheel for the next step,
+        blocks ``wheel[k].<FLEX_ROWS>`` (``bridge_fmu.interface``), contiguous in that order."""
+        units = {name: FLEX_UNITS[name.rpartition("_")[0]] for name in FLEX_ROWS}
+        blocks = [self._declare_block(block_format(WHEEL, name), self.n_slots,
+                                      Fmi2Causality.output,
+                                      unit=units[name] if units[name] in SI_UNITS else None,
+                                      description="rail flexibility within the next step "
+                                      "(issue 23, bridge_fmu.interface.FLEX_ROWS)")
+                  for name in FLEX_ROWS]
+        self._flex_slice = slice(blocks[0].start, blocks[-1].stop)
+        self._flex = None
+        self._flex_key = None
+
+    def _write_flexibility(self, x):
+        """The flexibility of the next step (same h, wheels moved on at their speeds), cached
+        for the sweeps of one macro step (same x, same h)."""
+        h = self._h
+        if h is None or not self._i_flexibility_outputs:
+            return
+        key = (x.tobytes(), h)
+        if key != self._flex_key:
+            self._flex_out = self._flex.next_step(x, h).ravel()
+            self._flex_key = key
+        self._real[self._flex_slice] = self._flex_out
 
     def model_parameters(self) -> dict:
         """The current parameters {contract name: value} that enter the model: the Real
@@ -139,6 +200,8 @@ class TtbiBridge(VectorSlave):
                 raise ValueError(f"support_motion={mode!r} needs track='slab' (bare girders sit "
                                  "on rigid supports)")
             self.model.enable_support_motion(mode)
+        self._flex = RailFlexibility(self.model)
+        self._flex_key = None
         self._h = None
 
     def _ground(self):
@@ -163,6 +226,7 @@ class TtbiBridge(VectorSlave):
         r[o["rail_z"]] = rz
         r[o["rail_vy"]] = rvy
         r[o["rail_vz"]] = rvz
+        self._write_flexibility(x)
         mon = m.monitors()
         ns = len(mon["mid_z"])
         for name, sl in self._mon.items():

@@ -59,6 +59,10 @@ REAL_PARAMS: dict[str, RealParam] = {
 # Integer parameters: name -> (default, description); both models' field is the same name.
 INTEGER_PARAMS: dict[str, tuple[int, str]] = {
     "n_spans": (5, "number of simply supported spans"),
+    # extension (issue 23): the wheel[k].c_* outputs cost a few solves every step, so they are
+    # computed only when a master asks for them (coupling_jacobian = "flexibility")
+    "flexibility_outputs": (0, "1: compute the rail flexibility outputs wheel[k].c_* every step "
+                               "(extension); 0: leave them zero"),
 }
 TRACKS = ("slab", "none")
 # seismic support motion modes (extension; ``SlabTrackBridge.enable_support_motion``)
@@ -74,7 +78,8 @@ STRING_PARAMS: dict[str, tuple[str | None, str | None]] = {
                        "or multiple (extension)"),
 }
 # declaration order of the Integer and String parameters (value references after the Reals)
-OTHER_PARAM_ORDER = ("interface_version", "n_spans", "track", "config", "support_motion")
+OTHER_PARAM_ORDER = ("interface_version", "n_spans", "track", "config", "support_motion",
+                     "flexibility_outputs")
 
 # Model field of every parameter that enters the model parameters, per model.
 SLAB_FIELDS: dict[str, str] = {
@@ -98,6 +103,15 @@ TRACK_OUTPUTS = {"track_x_start": "start of the modelled track (m)",
                  "track_x_end": "end of the modelled track (m)"}
 SUPPORT_INPUTS = ("ug_y", "ug_z", "vg_y", "vg_z", "ag_y", "ag_z")
 SUPPORT_UNITS = {"u": "m", "v": "m/s", "a": "m/s2"}
+# extension (issue 23): per-wheel flexibility of the rail within the NEXT step (outputs after
+# doStep(t, h): the step t + h -> t + 2 h with the same h, the wheels moved on at their speed):
+# c_ab = d rail_a / d F_b of the same wheel (m/N), cv_ab = d rail_va / d F_b (m/(N s)),
+# a, b in (y, z); cp_*, cvp_*: of the rail under the wheel by the force of the other wheel of
+# its wheelset (slot k + 1 for odd k, k - 1 for even k). Row order of (16, N) = own (rail_y,
+# rail_z, rail_vy, rail_vz) x (Fy, Fz) row-major, then the partner's alike.
+FLEX_ROWS = ("c_yy", "c_yz", "c_zy", "c_zz", "cv_yy", "cv_yz", "cv_zy", "cv_zz",
+             "cp_yy", "cp_yz", "cp_zy", "cp_zz", "cvp_yy", "cvp_yz", "cvp_zy", "cvp_zz")
+FLEX_UNITS = {"c": "m/N", "cv": "m/(N.s)", "cp": "m/N", "cvp": "m/(N.s)"}
 
 
 def block_format(group: str, name: str) -> str:
@@ -110,7 +124,8 @@ def variable_name(group: str, k: int, name: str) -> str:
     return f"{group}[{k}].{name}"
 
 
-__all__ = ["DEFAULT_SLOTS", "DEFAULT_SPAN_SLOTS", "EXTRA_SPAN_OUTPUTS", "GIRDER_FIELDS",
+__all__ = ["DEFAULT_SLOTS", "DEFAULT_SPAN_SLOTS", "EXTRA_SPAN_OUTPUTS", "FLEX_ROWS",
+           "FLEX_UNITS", "GIRDER_FIELDS",
            "INTEGER_PARAMS", "OTHER_PARAM_ORDER", "PARAMETERS", "REAL_PARAMS", "RealParam",
            "SLAB_FIELDS", "SPAN", "SPAN_OUTPUTS", "STRING_PARAMS", "SUPPORT", "SUPPORT_INPUTS",
            "SUPPORT_MODES", "SUPPORT_UNITS", "TRACKS", "TRACK_OUTPUTS", "WHEEL", "WHEEL_INPUTS",

@@ -51,7 +51,8 @@ def run(scn: Scenario, xi=None, *, field=None, pool: InstancePool | None = None,
     error = None
     with (pool.lease(scn) if pool is not None else fresh_pair(scn)) as pair:
         vehicle = FmuVehicle(pair.vehicle, vehicle_parameters(scn))
-        bridge = FmuBridge(pair.bridge, bridge_parameters(scn), scn.bridge.n_spans)
+        bridge = FmuBridge(pair.bridge, bridge_parameters(scn), scn.bridge.n_spans,
+                           flexibility=scn.run.coupling_jacobian == "flexibility")
         ex = Exchange(vehicle, bridge, profile, scn.run.t0, h,
                       allow_contact_loss=scn.run.allow_contact_loss, support=support)
         try:

@@ -5,12 +5,16 @@ ttbi-1 check pass; the same Yang–Yau crossing through ``master.crossing.run`` 
 relative (measured: agreement to round-off); kinds B and C step by step against
 ``vehicle_fmu.models.SprungMass``; bad parameters are refused with every problem logged.
 """
+import shutil
+
 import numpy as np
 import pytest
-from fmpy import read_model_description
+from fmpy import extract, read_model_description, simulate_fmu
+from fmpy.build import build_platform_binary
+from fmpy.util import create_zip_archive
 from fmpy.validation import validate_fmu
 
-from master.fmi.cbuild import build_vehicle_c, find_compiler, sprung_mass_parameters
+from master.fmi.cbuild import build_vehicle_c, default_axles, find_compiler, sprung_mass_parameters
 from master.fmi.contract import check_vehicle
 from master.errors import FMUCallError
 from master.fmi.instance import FmuInstance
@@ -213,7 +217,46 @@ def test_bad_parameters_are_refused_with_every_problem(c_fmu):
 
 
 def test_missing_axles_is_a_clear_error(c_fmu):
-    params = {"vehicle_type": "sprung_mass", "n_cars": 8, "speed": 50.0, "x_front": 0.0, "config": "x.toml"}
+    """n_axles = 0 (the default is one ICE-3 power car: test_simulates_with_its_own_defaults)."""
+    params = {"vehicle_type": "sprung_mass", "n_cars": 8, "speed": 50.0, "x_front": 0.0, "config": "x.toml",
+              "n_axles": 0}
     with FmuInstance(check_vehicle(c_fmu), "vehicle") as f:
         with pytest.raises(FMUCallError, match="n_axles"):
             FmuVehicle(f, params).init_begin(0.0)
+
+
+def test_simulates_with_its_own_defaults(c_fmu):
+    """Issue 21 item 3: ``fmpy simulate`` with nothing set runs one ICE-3 power car (the
+    start values of n_axles and axle[j].*) at rest on a rigid rail: static wheel loads."""
+    res = simulate_fmu(str(c_fmu), output=["wheel[1].Fz", "wheel[8].Fz", "wheel[9].Fz"])
+    md = read_model_description(str(c_fmu))
+    assert md.defaultExperiment.stopTime == "1" and md.defaultExperiment.stepSize == "0.001"
+    axles = default_axles()
+    p = (axles[0, 1] + axles[0, 4]) * 9.81 / 2   # sprung + unsprung mass per axle, per wheel
+    assert res["wheel[1].Fz"] == pytest.approx(-p, rel=1e-12)
+    assert res["wheel[8].Fz"] == pytest.approx(-p, rel=1e-12)
+    assert np.all(res["wheel[9].Fz"] == 0.0)     # beyond the 4 axles: inactive slots
+
+
+def test_rebuilt_by_fmpy_compile_gives_the_same_crossing(tmp_path, c_fmu, damping=5e4):
+    """Issue 21 item 4: the FMU's sources (``<SourceFiles>``, sources/ with the generated
+    configuration header, no -D option) rebuild the binary with ``fmpy compile`` (CMake);
+    the rebuilt FMU gives the same Yang–Yau crossing as ours, bit for bit."""
+    if shutil.which("cmake") is None:
+        pytest.skip("fmpy compile needs cmake")
+    md = read_model_description(str(c_fmu))
+    assert md.buildConfigurations[0].sourceFileSets[0].sourceFiles == ["ttbi_vehicle_c.c"]
+    rebuilt = tmp_path / "rebuilt" / "vehicle_c.fmu"
+    rebuilt.parent.mkdir()
+    unz = tmp_path / "unzipped"
+    extract(str(c_fmu), unzipdir=str(unz))
+    old = (unz / "binaries" / "linux64" / "TtbiVehicleC.so").read_bytes()
+    (unz / "binaries" / "linux64" / "TtbiVehicleC.so").unlink()
+    build_platform_binary(unzipdir=str(unz))
+    assert (unz / "binaries" / "linux64" / "TtbiVehicleC.so").read_bytes() != old  # really rebuilt
+    create_zip_archive(str(rebuilt), str(unz))
+    ours = run(_c_yang_yau(tmp_path, c_fmu, damping), progress=False)
+    theirs = run(_c_yang_yau(tmp_path / "rebuilt", rebuilt, damping), progress=False)
+    assert ours.ok and theirs.ok, (ours.error, theirs.error)
+    for name in ("mid_z", "car_az", "wheel_Fz"):
+        assert np.array_equal(ours.dataset[name].values, theirs.dataset[name].values), name

@@ -15,7 +15,6 @@ from master.fmi.contract import check_vehicle
 from master.fmi.instance import FmuInstance
 from master.fmi.validate import exit_code, report_lines, validate
 
-SLAVE = "resources/vehicle_slave.py"
 BINARY = "binaries/linux64/TtbiVehicle.so"
 
 
@@ -47,10 +46,12 @@ def broken(fmus, tmp_path_factory):
     d = tmp_path_factory.mktemp("broken")
     src = fmus["vehicle"]
     data = src.read_bytes()
+    with zipfile.ZipFile(src) as z:      # the slave's entry module, named by the build
+        slave = f"resources/{z.read('resources/slavemodule.txt').decode().strip().removesuffix('.py')}.py"
     (d / "truncated.fmu").write_bytes(data[: len(data) // 2])
 
     def append(code):
-        return lambda n, b: b + code if n == SLAVE else b
+        return lambda n, b: b + code if n == slave else b
     edits = {
         "junk_binary": lambda n, b: b"junk, not a shared library " * 100 if n == BINARY else b,
         "import_error": append(b'\nraise RuntimeError("corrupted slave source")\n'),
@@ -166,12 +167,27 @@ def test_a_binary_that_does_not_load_leaves_no_folder(broken, tmp):
     assert str(tmp) not in msg   # the removed folder is not named
 
 
+_FAILED_INSTANTIATE = """
+import sys
+from master.errors import FMUCallError
+from master.fmi.contract import check_vehicle
+from master.fmi.instance import FmuInstance
+f = FmuInstance(check_vehicle(sys.argv[1]))
+try:
+    f.instantiate()
+except FMUCallError as exc:
+    print("refused:", "fmi2Instantiate returned Error" in str(exc))
+finally:
+    f.close()
+print("folder gone:", f.unzipdir is None)
+"""
+
+
 @pytest.mark.fmu
 def test_a_failed_instantiate_leaves_no_folder_after_close(broken, tmp):
-    f = FmuInstance(check_vehicle(broken["import_error"]))
-    try:
-        with pytest.raises(FMUCallError, match="fmi2Instantiate returned Error"):
-            f.instantiate()
-    finally:
-        f.close()
-    assert f.unzipdir is None
+    """In a child process: a PythonFMU whose Python code raises while it is instantiated is an
+    unsafe guest (its failure path crashed the interpreter once), so the parent never loads it."""
+    res = subprocess.run([sys.executable, "-c", _FAILED_INSTANTIATE, str(broken["import_error"])],
+                         capture_output=True, text=True, timeout=120)
+    assert "refused: True" in res.stdout and "folder gone: True" in res.stdout, (res.returncode, res.stdout,
+                                                                              res.stderr[-2000:])

@@ -7,8 +7,16 @@ are registered first, so value references 0 … n_real−1 are the Reals, and a 
 wheel variables is a contiguous slice. ``get_real``/``set_real`` then cost one numpy
 gather/scatter per call.
 
-The bridge FMU ships this module too (``vehicle_fmu/fmi_base.py`` in its resources);
-it depends on nothing but numpy and pythonfmu.
+Each FMU carries its own copy of this module inside its private package
+(``resources/ttbi_vehicle_<hash>/fmi_base.py``, ``resources/ttbi_bridge_<hash>/fmi_base.py``:
+``master.fmi.build``), so the two FMUs share no Python module; it depends on nothing but
+numpy and pythonfmu.
+
+Metadata (issue 21): every Real declares a unit (``_declare_real(unit=...)``, else the
+subclass's ``VARIABLE_DOCS`` by the variable's short name) and a description;
+``to_xml`` adds the UnitDefinitions (SI base-unit exponents, :data:`SI_UNITS`), the
+``unit`` of every Real, ``dependencies=""`` on the Outputs (no direct feedthrough within a
+communication point: see :meth:`VectorSlave.to_xml`) and a DefaultExperiment.
 
 Call order (FMI 2.0 co-simulation) and what the subclass sees:
   instantiate → parameters set → ``enter_initialization_mode`` → inputs set, outputs
@@ -25,14 +33,24 @@ import json
 import pickle
 import traceback
 from pathlib import Path
-from xml.etree.ElementTree import SubElement
+from xml.etree.ElementTree import Element, SubElement
 
 import numpy as np
 from pythonfmu import Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Integer, Real, String
+from pythonfmu.default_experiment import DefaultExperiment
 from pythonfmu.enums import Fmi2Status
 
 INTERFACE_VERSION = "ttbi-1"
 BUILD_INFO = "ttbi_build.json"
+
+# unit name -> exponents of the SI base units (FMI 2.0 <BaseUnit>); "1" = dimensionless
+SI_UNITS: dict[str, dict[str, int]] = {
+    "1": {}, "m": {"m": 1}, "m2": {"m": 2}, "m4": {"m": 4}, "s": {"s": 1},
+    "m/s": {"m": 1, "s": -1}, "m/s2": {"m": 1, "s": -2}, "rad": {"rad": 1},
+    "kg": {"kg": 1}, "kg/m3": {"kg": 1, "m": -3}, "N": {"kg": 1, "m": 1, "s": -2},
+    "N/m": {"kg": 1, "s": -2}, "N.s/m": {"kg": 1, "s": -1}, "Pa": {"kg": 1, "m": -1, "s": -2},
+    "m/N": {"kg": -1, "s": 2}, "m/(N.s)": {"kg": -1, "s": 1},
+}
 
 
 def read_build_info(resources: str | None) -> dict:
@@ -85,6 +103,12 @@ def _empty_list(args):
 class VectorSlave(Fmi2Slave):
     """Fmi2Slave whose Reals are one numpy array indexed by value reference."""
 
+    # short variable name (after the last ".") -> (unit, description): the unit and the
+    # description of a Real declared without them
+    VARIABLE_DOCS: dict[str, tuple[str, str | None]] = {}
+    # what ``fmpy simulate`` and other importers run when not told otherwise
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=1.0, step_size=1e-3)
+
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         self._real_names: list[str] = []
@@ -100,25 +124,34 @@ class VectorSlave(Fmi2Slave):
         self.model = None
 
     # --- declaration -----------------------------------------------------------------
-    def _declare_real(self, name, causality, start=0.0, variability=None, description=None):
-        """Declare a Real; returns its index (= value reference). Call before any other type."""
+    def _declare_real(self, name, causality, start=0.0, variability=None, description=None,
+                      unit=None):
+        """Declare a Real; returns its index (= value reference). Call before any other type.
+
+        ``unit`` (a key of :data:`SI_UNITS`) and ``description`` default to the entry of
+        ``VARIABLE_DOCS`` for the short name (the part after the last ".")."""
         if self._other:
             raise RuntimeError("declare all Reals before Integers and Strings")
+        doc_unit, doc = self.VARIABLE_DOCS.get(name.rsplit(".", 1)[-1], (None, None))
+        unit = doc_unit if unit is None else unit
+        if unit is not None and unit not in SI_UNITS:
+            raise ValueError(f"{name}: unit {unit!r} is not one of {sorted(SI_UNITS)}")
         idx = len(self._real_spec)
-        self._real_spec.append((name, causality, float(start), variability, description))
+        self._real_spec.append((name, causality, float(start), variability,
+                                doc if description is None else description, unit))
         return idx
 
-    def _declare_block(self, fmt, n, causality, start=0.0, description=None):
+    def _declare_block(self, fmt, n, causality, start=0.0, description=None, unit=None):
         """Declare n Reals named fmt.format(k) for k = 1..n; returns their slice."""
         i0 = len(self._real_spec)
         for k in range(1, n + 1):
-            self._declare_real(fmt.format(k), causality, start, description=description)
+            self._declare_real(fmt.format(k), causality, start, description=description, unit=unit)
         return slice(i0, i0 + n)
 
     def _finish_reals(self):
         """Register the declared Reals with pythonfmu (value reference = index)."""
         self._real = np.array([s[2] for s in self._real_spec], dtype=float)
-        for idx, (name, causality, _start, variability, description) in enumerate(self._real_spec):
+        for idx, (name, causality, _start, variability, description, _unit) in enumerate(self._real_spec):
             if variability is None:
                 variability = (Fmi2Variability.fixed if causality == Fmi2Causality.parameter
                                else Fmi2Variability.continuous)
@@ -296,14 +329,45 @@ class VectorSlave(Fmi2Slave):
 
     # --- model description -----------------------------------------------------------
     def to_xml(self, model_options=dict()):
-        """pythonfmu lists the outputs but not the initial unknowns; FMI 2.0 wants every
-        output with initial="calculated" among the InitialUnknowns (fmpy validate checks it)."""
+        """pythonfmu's model description, completed (FMI 2.0, issue 21):
+
+        * InitialUnknowns: every output (initial="calculated"; fmpy validate checks it), with
+          no ``dependencies`` attribute, i.e. depending on all knowns: during initialization
+          the outputs are recomputed from the current parameters and inputs;
+        * ``dependencies=""`` on every Output: no direct feedthrough. Inputs set at a
+          communication point are taken as their values at the END of the next step (the
+          models integrate implicitly); they reach the outputs only through ``doStep``, so
+          the outputs read at a communication point do not depend on the inputs set there;
+        * UnitDefinitions and the ``unit`` of every Real. A Real without a unit or a
+          description is an error (the build fails with its name).
+        """
+        missing = [spec[0] for spec in self._real_spec if spec[5] is None or not spec[4]]
+        if missing:
+            raise ValueError(f"{len(missing)} Real variables have no unit or no description "
+                             f"(give unit=/description= or a VARIABLE_DOCS entry): {missing[:6]}")
         root = super().to_xml(model_options)
         structure = root.find("ModelStructure")
+        for unknown in structure.iterfind("Outputs/Unknown"):
+            unknown.set("dependencies", "")
         outputs = [i + 1 for i, v in enumerate(self.vars.values())
                    if v.causality == Fmi2Causality.output]
         if outputs:
             init = SubElement(structure, "InitialUnknowns")
             for i in outputs:
                 SubElement(init, "Unknown", attrib=dict(index=str(i)))
+        self._add_units(root)
         return root
+
+    def _add_units(self, root):
+        """UnitDefinitions (after CoSimulation, as the FMI 2.0 schema orders them) and the
+        unit attribute of every Real."""
+        defs = Element("UnitDefinitions")
+        for name in sorted({spec[5] for spec in self._real_spec}):
+            unit = SubElement(defs, "Unit", attrib={"name": name})
+            SubElement(unit, "BaseUnit", attrib={k: str(v) for k, v in SI_UNITS[name].items()})
+        root.insert(list(root).index(root.find("CoSimulation")) + 1, defs)
+        variables = list(root.find("ModelVariables"))
+        for idx, spec in enumerate(self._real_spec):
+            var = variables[idx]
+            assert var.get("name") == spec[0], (var.get("name"), spec[0])
+            var.find("Real").set("unit", spec[5])

@@ -48,6 +48,32 @@ class TtbiVehicle(VectorSlave):
 
     author = "ttbi"
     description = "ttbi vehicle FMU (interface ttbi-1)"
+    # unit and description of each Real by its short name (fmi_base._declare_real)
+    VARIABLE_DOCS = {
+        "speed": ("m/s", None), "x_front": ("m", None), "debug_fail_at": ("s", None),
+        "rail_y": ("m", "lateral rail displacement at the wheel's contact point (from the bridge)"),
+        "rail_z": ("m", "vertical rail displacement at the wheel's contact point (from the bridge)"),
+        "rail_vy": ("m/s", "lateral rail velocity at the wheel's contact point (from the bridge)"),
+        "rail_vz": ("m/s", "vertical rail velocity at the wheel's contact point (from the bridge)"),
+        "irr_y": ("m", "alignment irregularity of the wheel's rail (+y = shifted left)"),
+        "irr_z": ("m", "vertical profile irregularity of the wheel's rail (+ = raised)"),
+        "irr_vy": ("m/s", "time derivative of irr_y (speed x d irr_y/dx)"),
+        "irr_vz": ("m/s", "time derivative of irr_z (speed x d irr_z/dx)"),
+        "x": ("m", "x of the wheel (along the track)"),
+        "Fy": ("N", "lateral force applied by the wheel to the rail (global axes)"),
+        "Fz": ("N", "vertical force applied by the wheel to the rail (global axes; static < 0)"),
+        "Q": ("N", "wheel-rail normal (vertical) contact force magnitude"),
+        "Yf": ("N", "wheel-rail lateral contact force magnitude"),
+        "ay": ("m/s2", "car-body lateral acceleration at the car-body centre"),
+        "az": ("m/s2", "car-body vertical acceleration at the car-body centre"),
+        "QP": ("1", "derailment coefficient Yf/Q (0 without contact)"),
+        "dPP": ("1", "wheel unloading rate (P_static - Q)/P_static"),
+        "H": ("N", None),
+        "az_front": ("m/s2", "car-body vertical acceleration over the front bogie"),
+        "az_rear": ("m/s2", "car-body vertical acceleration over the rear bogie"),
+        "ay_front": ("m/s2", "car-body lateral acceleration over the front bogie"),
+        "ay_rear": ("m/s2", "car-body lateral acceleration over the rear bogie"),
+    }
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)

@@ -7,10 +7,14 @@ advances the coupled system from t_n to t_{n+1}.
 """
 from __future__ import annotations
 
+import logging
+
 import numpy as np
 
 from master.cosim.exchange import Exchange
 from master.errors import CouplingError, TtbiError
+
+log = logging.getLogger(__name__)
 
 class _Extrapolating:
     """Rail state handed to the vehicle in an explicit scheme: the latest value (order
@@ -81,7 +85,93 @@ class Jacobi(_Extrapolating):
         ex.read_bridge()
 
 
-JACOBIANS = ("wheel", "none")   # IQN-ILS models of the Jacobian outside its subspace
+JACOBIANS = ("wheel", "flexibility", "none")   # IQN-ILS models of the Jacobian outside its subspace
+
+
+class WheelsetNewton:
+    """The ``"flexibility"`` Jacobian model: per wheelset, the Newton inverse Jacobian of the
+    sweep from the bridge's flexibility and the vehicle's stiffness (issue 23).
+
+    A sweep is G(r) = b + C F(r): the vehicle's end-of-step forces F (2, nw) from the rail
+    state r (4, nw), then the bridge, affine in F within the step (C = d r̃ / d F, the bridge
+    FMU's ``flexibility()``). So ∂R/∂r = C K − I for R = G(r) − r, K = ∂F/∂r, and Newton's
+    step is Δr = (I − C K)⁻¹ R: D = (I − C K)⁻¹, kept per wheelset (8 × 8 over the rail rows
+    of its two wheels; the couplings between wheelsets, through the bogie or the girder, are
+    left to the quasi-Newton subspace). K comes from the vehicle by forward differences
+    through its FMU (rollback; one side's wheels and one rail row at a time, so the
+    left–right coupling of a wheelset is kept), refreshed every ``refresh`` macro steps: the
+    linearised Hertz stiffness changes slowly with the wheel load.
+    """
+
+    STEP = 1e-6          # m: forward-difference step of rail_y, rail_z (2/h that of the velocities)
+
+    def __init__(self, refresh: int = 20):
+        self.refresh = refresh
+        self.evaluations = 0          # vehicle steps spent on K
+        self.reset()
+
+    def reset(self) -> None:
+        self.K = None                 # (nw, 2, 8): dF_i / d(r_i, r_partner)
+        self._dead = set()            # rail rows the vehicle does not respond to
+        self._age = 0
+
+    def vehicle_jacobian(self, ex: Exchange, n: int, state, r0: np.ndarray) -> None:
+        """K by forward differences of the vehicle's step n from ``state`` around the rail
+        state r0 (4, nw); leaves the vehicle restored to ``state``."""
+        if self.K is not None and self._age < self.refresh:
+            self._age += 1
+            return
+        t, h, nw = ex.time(n), ex.h, r0.shape[1]
+
+        def forces(r):
+            ex.vehicle.set_state(state)
+            ex.rail = r
+            ex.to_vehicle(n + 1)
+            ex.vehicle.do_step(t, h)
+            self.evaluations += 1
+            return ex.vehicle.get_outputs()[0][1:3].copy()
+
+        F0 = forces(r0)
+        K = np.zeros((nw, 2, 8))
+        left = np.arange(nw) % 2 == 0
+        first = self.K is None
+        for q in range(4):
+            if q in self._dead:
+                continue
+            d = self.STEP * (1.0 if q < 2 else 2.0 / h)
+            moved = False
+            for side in (left, ~left):
+                r = r0.copy()
+                r[q, side] += d
+                dF = (forces(r) - F0) / d
+                K[side, :, q] = dF[:, side].T          # own wheel
+                K[~side, :, 4 + q] = dF[:, ~side].T    # the other wheel of the wheelset
+                moved |= bool(np.any(dF))
+            if first and not moved:
+                self._dead.add(q)
+        ex.vehicle.set_state(state)
+        self.K, self._age = K, 1
+
+    def inverse(self, flex: np.ndarray):
+        """x ↦ D x (x (4, nw)) from the bridge's flexibility (16, nw), or None without K."""
+        if self.K is None or flex is None or flex.shape[1] != self.K.shape[0]:
+            return None
+        nw = flex.shape[1]
+        na = nw // 2
+        own = flex[:8].T.reshape(nw, 4, 2)            # d r_i / d F_i
+        par = flex[8:].T.reshape(nw, 4, 2)            # d r_i / d F_partner
+        C = np.empty((na, 8, 4))                      # rows (r_l, r_r), columns (F_l, F_r)
+        C[:, :4, :2], C[:, :4, 2:] = own[0::2], par[0::2]
+        C[:, 4:, :2], C[:, 4:, 2:] = par[1::2], own[1::2]
+        K = np.empty((na, 4, 8))                      # rows (F_l, F_r), columns (r_l, r_r)
+        K[:, :2, :4], K[:, :2, 4:] = self.K[0::2, :, :4], self.K[0::2, :, 4:]
+        K[:, 2:, :4], K[:, 2:, 4:] = self.K[1::2, :, 4:], self.K[1::2, :, :4]
+        D = np.linalg.inv(np.eye(8) - C @ K)
+
+        def apply(x):
+            y = np.einsum("aij,aj->ai", D, x.T.reshape(na, 8))
+            return y.reshape(nw, 4).T
+        return apply
 
 
 class FixedPoint:
@@ -131,6 +221,9 @@ class FixedPoint:
         self._hist = []             # converged rail states r_n, r_{n-1}, ... (newest first)
         self.jacobian = jacobian    # IQN-ILS: model of the sweep's Jacobian outside the subspace
         self._sxy = self._sxx = self._dcache = None
+        self.newton = WheelsetNewton()   # jacobian = "flexibility"
+        self._flex = None                # the bridge's flexibility for this step, or None
+        self._fallback_noted = False
 
     # --- the per-wheel secant model (jacobian = "wheel") ----------------------------------
     FORGET = 0.8    # weight per macro step of older secant data: the model follows the wheels
@@ -160,7 +253,9 @@ class FixedPoint:
         spring of a wheel against the rail's point compliance under it; what couples the
         wheels (the rail between them, the girder, the bogie) is left to the quasi-Newton
         subspace. Learned, so it holds for any FMU pair of the contract."""
-        if self.jacobian != "wheel" or self._sxx is None or self._sxx.shape[0] != shape[1]:
+        if self.jacobian == "flexibility" and self._flex is not None:
+            return self.newton.inverse(self._flex)
+        if self.jacobian == "none" or self._sxx is None or self._sxx.shape[0] != shape[1]:
             return None
         if self._dcache is None:
             q = shape[0]
@@ -177,6 +272,21 @@ class FixedPoint:
             self._dcache = np.linalg.inv(np.eye(q) - Gt.transpose(0, 2, 1))
         D = self._dcache
         return lambda x: np.einsum("wij,jw->iw", D, x)
+
+    def _prepare_flexibility(self, ex: Exchange, n: int, sv, guess) -> None:
+        """This step's flexibility model: the bridge's flexibility (None before its first
+        step, or from a bridge FMU without the outputs: then the learned "wheel" model, with
+        a note) and, when due, the vehicle's stiffness (``WheelsetNewton``)."""
+        get = getattr(ex.bridge, "flexibility", None)
+        self._flex = get() if get is not None else None
+        if self._flex is None:
+            if n > 0 and not self._fallback_noted:
+                log.info("coupling_jacobian = 'flexibility': the bridge offers no flexibility "
+                         "outputs (wheel[k].c_zz ...); using the learned 'wheel' model")
+                self._fallback_noted = True
+            return
+        self._flex = np.array(self._flex, dtype=float)
+        self.newton.vehicle_jacobian(ex, n, sv, guess)
 
     @property
     def jacobian(self) -> str:
@@ -216,8 +326,11 @@ class FixedPoint:
         if n == 0:
             self._hist = []
             self._sxy = self._sxx = self._dcache = None
+            self.newton.reset()
         self._hist = [ex.rail.copy()] + self._hist[: self.predictor]
         guess = self._predict()
+        if self.jacobian == "flexibility" and self.accelerator == "iqn-ils":
+            self._prepare_flexibility(ex, n, sv, guess)
         V, W = [], []
         r_prev = rt_prev = None
         use_model, res0 = True, None
@@ -273,7 +386,7 @@ class FixedPoint:
                                 f"{self.max_iter} sweeps (residual {size:.3g} m)")
         self.iterations += it
         self.max_sweeps = max(self.max_sweeps, it)
-        if self.jacobian == "wheel" and V:
+        if self.jacobian != "none" and V and (self.jacobian == "wheel" or self._flex is None):
             self._learn(V, W, res.shape)
         if self.reuse and V:
             self._past = [(V, W)] + self._past[: self.reuse - 1]

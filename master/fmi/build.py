@@ -1,21 +1,39 @@
 """Build ``fmus/vehicle.fmu`` and ``fmus/bridge.fmu`` with pythonfmu.
 
-The slave script and its model package travel as FMU resources; a build-info file
-(``ttbi_build.json``: slot counts and a hash of every source file) travels with them,
-so a rebuild happens only when a source or a build option changed.
+Each FMU carries its Python code as a private package in its resources (issue 21): the
+packages of :data:`FMUS` are copied to ``resources/ttbi_<fmu>_<hash>/`` (``<hash>``: the
+first 12 hex digits of the source hash), their absolute imports of ``vehicle_fmu`` /
+``bridge_fmu`` rewritten to that name in the copies only (:func:`rename_modules`, a token
+rewrite), and the slave module PythonFMU loads is a generated entry
+``resources/ttbi_<fmu>_<hash>_slave.py`` that imports the slave class with the resources
+folder on ``sys.path`` and then removes that folder from ``sys.path`` again (also the copy
+PythonFMU's loader put there). So no module of one FMU can be picked up by the other FMU, by
+another build of the same FMU or by the host's installed ``vehicle_fmu`` / ``bridge_fmu``;
+the shared slave base ``vehicle_fmu/fmi_base.py`` travels in each package under its name.
+
+A build-info file (``ttbi_build.json``: slot counts, the package name and a hash of every
+source file and of this builder) travels with them, so a rebuild happens only when a source,
+the builder or a build option changed. The FMU is written to a temporary file and moved into
+place, so a concurrent reader never sees a half-written archive.
 """
 from __future__ import annotations
 
 import logging
 
+import ast
 import hashlib
+import io
 import json
+import os
+import shutil
 import subprocess
 import sys
 import tempfile
+import tokenize
 from pathlib import Path
 
 import pythonfmu
+from master.errors import TtbiError
 from master.fmi.build_info import BUILD_INFO, built_info
 from master.fmi.cbuild import build_vehicle_c_if_possible
 from master.paths import FMU_DIR, ROOT
@@ -25,12 +43,69 @@ log = logging.getLogger(__name__)
 DEFAULT_DEST = FMU_DIR
 # CoSimulation capability flags (the slaves save and restore their full model state)
 OPTIONS = {"canGetAndSetFMUstate": True, "canSerializeFMUstate": True}
+# layout of the FMU's resources (2: private package names, issue 21); part of the build info
+BUNDLE_FORMAT = 2
 
-# name -> (slave script, packages shipped as resources)
+# name -> (slave script, packages and modules shipped in the FMU's private package; the
+# script's own package first)
 FMUS = {
     "vehicle": ("vehicle_fmu/vehicle_slave.py", ["vehicle_fmu"]),
     "bridge": ("bridge_fmu/bridge_slave.py", ["bridge_fmu", "vehicle_fmu/fmi_base.py"]),
 }
+
+# the generated entry module (PythonFMU's ``slavemodule.txt`` names it)
+ENTRY = '''"""Entry module of the ttbi {fmu} FMU, written by master/fmi/build.py (issue 21).
+
+The FMU's code is the private package {package} beside this file; it is imported with this
+folder on sys.path, which is then restored: inside an FMU (slavemodule.txt beside this
+file) every copy of this folder is removed from sys.path, also the one PythonFMU's loader
+inserted. PythonFMU executes this file again at every instantiation (findClass: this
+module's dict as globals, a fresh dict as locals), hence no functions here; and findClass
+then releases this module's dict once more than it holds it (``Py_DECREF`` of the borrowed
+``PyModule_GetDict``), which frees it at once (it has no functions to hold it): a use after free, heap
+corruption and crashes at exit; so every such execution takes that reference first."""
+import os as _os
+import sys as _sys
+
+if locals() is not globals():   # executed by findClass, not imported
+    import ctypes as _ctypes
+    _ctypes.pythonapi.Py_IncRef(_ctypes.py_object(globals()))
+
+if _sys.version_info < (3, 11):
+    raise ImportError("the ttbi {fmu} FMU needs Python >= 3.11 (with numpy and scipy) in "
+                      "the host process; this host runs Python " + _sys.version.split()[0])
+_HERE = _os.path.normcase(_os.path.dirname(_os.path.abspath(__file__)))
+_sys.path.insert(0, _HERE)
+try:
+    from {module} import {cls}
+finally:
+    _sys.path.remove(_HERE)
+    if _os.path.exists(_os.path.join(_HERE, "slavemodule.txt")):
+        for _p in list(_sys.path):
+            if _os.path.normcase(_os.path.abspath(_p or ".")) == _HERE:
+                _sys.path.remove(_p)
+'''
+
+# documentation/index.html of the FMUs (FMI 2.0 documentation entry point)
+DOCUMENTATION = """<!DOCTYPE html>
+<html><head><meta charset="utf-8"><title>ttbi {fmu} FMU</title></head><body>
+<h1>ttbi {fmu} FMU (interface ttbi-1)</h1>
+<p>FMI 2.0 co-simulation FMU built with PythonFMU {pythonfmu}. The host process must provide
+Python &ge; 3.11 with numpy and scipy (the binary runs the FMU's Python code in the host's
+interpreter; it does not link libpython, so the host must be a Python process or load
+libpython itself). The FMU's code is the private package <code>{package}</code> in
+<code>resources/</code>; it imports nothing of the host but numpy, scipy and the standard
+library.</p>
+<p>Inputs set before <code>fmi2DoStep(t, h)</code> are taken as their values at t + h; outputs
+after it are the values at t + h (no direct feedthrough within a communication point). Units
+are SI (see the UnitDefinitions).</p>
+</body></html>
+"""
+
+
+class BundleError(TtbiError):
+    """An FMU's Python sources cannot be bundled (a reference to a package the FMU does not
+    carry, or a slave script without exactly one class)."""
 
 
 def _sources(name: str) -> list[Path]:
@@ -44,40 +119,136 @@ def _sources(name: str) -> list[Path]:
     return sorted(files)
 
 
+def bundle_name(name: str, source_sha256: str) -> str:
+    """The private package name of FMU ``name``: ``ttbi_<name>_<12 hex digits>``."""
+    return f"ttbi_{name}_{source_sha256[:12]}"
+
+
+def renames(name: str, package: str) -> dict[str, str]:
+    """{source module: its name in the FMU} for FMU ``name`` with private package
+    ``package``: a shipped package becomes the private package, a shipped module a module of
+    it (``vehicle_fmu.fmi_base`` -> ``<package>.fmi_base`` in the bridge)."""
+    out = {}
+    for item in FMUS[name][1]:
+        p = Path(item)
+        if p.suffix == ".py":
+            out[".".join(p.with_suffix("").parts)] = f"{package}.{p.stem}"
+        else:
+            out[".".join(p.parts)] = package
+    return out
+
+
+def rename_modules(source: str, mapping: dict[str, str], where: str = "<source>") -> str:
+    """``source`` with each dotted module name of ``mapping`` replaced by its new name, in code
+    only (strings and comments untouched): ``import a.b``, ``from a.b import c``,
+    ``from a import b`` and attribute chains ``a.b.c``; the longest key that matches wins.
+    A dotted name whose top level is that of a key but which matches no key (code the FMU
+    does not carry) raises BundleError. Everything else, layout included, is kept."""
+    roots = {key.split(".")[0] for key in mapping}
+    lines = source.splitlines(keepends=True)
+    starts = [0]
+    for line in lines:
+        starts.append(starts[-1] + len(line))
+    toks = list(tokenize.generate_tokens(io.StringIO(source).readline))
+    edits, i = [], 0
+    while i < len(toks):
+        tok = toks[i]
+        after_dot = i > 0 and toks[i - 1].type == tokenize.OP and toks[i - 1].string == "."
+        if tok.type != tokenize.NAME or tok.string not in roots or after_dot:
+            i += 1
+            continue
+        chain = [i]
+        while (chain[-1] + 2 < len(toks) and toks[chain[-1] + 1].string == "."
+               and toks[chain[-1] + 2].type == tokenize.NAME):
+            chain.append(chain[-1] + 2)
+        names = [toks[j].string for j in chain]
+        for n in range(len(names), 0, -1):
+            key = ".".join(names[:n])
+            if key in mapping:
+                end = toks[chain[n - 1]].end
+                edits.append((starts[tok.start[0] - 1] + tok.start[1],
+                              starts[end[0] - 1] + end[1], mapping[key]))
+                break
+        else:
+            raise BundleError(f"{where}:{tok.start[0]}: {'.'.join(names)} is not shipped in "
+                              f"this FMU (it carries {sorted(mapping)})")
+        i = chain[-1] + 1
+    for a, b, new in reversed(edits):
+        source = source[:a] + new + source[b:]
+    return source
+
+
+def slave_class(script: Path) -> str:
+    """The name of the one class defined in the slave script."""
+    classes = [n.name for n in ast.parse(script.read_text()).body if isinstance(n, ast.ClassDef)]
+    if len(classes) != 1:
+        raise BundleError(f"{script}: expected exactly one class (the slave), found {classes}")
+    return classes[0]
+
+
+def stage_bundle(name: str, package: str, tmp: Path) -> Path:
+    """Write FMU ``name``'s Python sources into ``tmp/<package>/`` under their private names
+    and the entry module ``tmp/<package>_slave.py``; returns the entry module's path."""
+    script, extra = FMUS[name]
+    mapping = renames(name, package)
+    for f in _sources(name):
+        for item in extra:
+            base = ROOT / item
+            if f == base or base in f.parents:
+                rel = Path(f.name) if f == base else f.relative_to(base)
+                break
+        target = tmp / package / rel
+        target.parent.mkdir(parents=True, exist_ok=True)
+        if f.suffix == ".py":
+            target.write_text(rename_modules(f.read_text(), mapping, str(f.relative_to(ROOT))))
+        else:
+            target.write_bytes(f.read_bytes())
+    entry = tmp / f"{package}_slave.py"
+    entry.write_text(ENTRY.format(fmu=name, package=package, cls=slave_class(ROOT / script),
+                                  module=f"{package}.{Path(script).stem}"))
+    return entry
+
+
 def build_info(name: str, wheel_slots: int, span_slots: int) -> dict:
     h = hashlib.sha256()
-    for f in _sources(name):
+    for f in _sources(name) + [Path(__file__)]:
         h.update(str(f.relative_to(ROOT)).encode())
         h.update(f.read_bytes())
     h.update(pythonfmu.__version__.encode())
+    digest = h.hexdigest()
     return {"fmu": name, "wheel_slots": wheel_slots, "span_slots": span_slots,
-            "pythonfmu": pythonfmu.__version__, "options": OPTIONS, "source_sha256": h.hexdigest()}
+            "pythonfmu": pythonfmu.__version__, "options": OPTIONS, "format": BUNDLE_FORMAT,
+            "package": bundle_name(name, digest), "source_sha256": digest}
 
 
 def _build_one(name: str, dest: Path, info: dict) -> None:
-    """Run pythonfmu in a subprocess: its builder puts the script folder on sys.path and
-    imports the slave module by file name, which must not leak into this process."""
-    script, extra = FMUS[name]
+    """Run pythonfmu in a subprocess (its builder puts the script folder on sys.path and
+    imports the slave module by file name, which must not leak into this process) on the
+    staged private package; then move the FMU into place."""
     with tempfile.TemporaryDirectory(prefix="ttbi_build_") as tmp:
         tmp = Path(tmp)
-        (tmp / BUILD_INFO).write_text(json.dumps(info, indent=1))
-        project = [ROOT / Path(script).parent, tmp / BUILD_INFO]
-        for item in extra:
-            p = ROOT / item
-            if p.is_file():  # a single shared module: ship it inside its package folder
-                pkg = tmp / p.parent.name
-                pkg.mkdir(exist_ok=True)
-                (pkg / "__init__.py").write_text("")
-                (pkg / p.name).write_bytes(p.read_bytes())
-                if pkg not in project:
-                    project.append(pkg)
+        stage = tmp / "stage"
+        stage.mkdir()
+        (stage / BUILD_INFO).write_text(json.dumps(info, indent=1))
+        entry = stage_bundle(name, info["package"], stage)
+        doc = tmp / "documentation"
+        doc.mkdir()
+        (doc / "index.html").write_text(DOCUMENTATION.format(
+            fmu=name, package=info["package"], pythonfmu=pythonfmu.__version__))
+        part = tmp / f"{name}.fmu"
         code = ("import sys; from pythonfmu.builder import FmuBuilder; "
-                "FmuBuilder.build_FMU(sys.argv[1], dest=sys.argv[2], project_files=sys.argv[3:], "
-                f"**{OPTIONS!r})")
-        res = subprocess.run([sys.executable, "-c", code, str(ROOT / script), str(dest),
-                              *map(str, project)], capture_output=True, text=True, cwd=tmp)
+                "FmuBuilder.build_FMU(sys.argv[1], dest=sys.argv[2], documentation_folder=sys.argv[3], "
+                f"project_files=sys.argv[4:], **{OPTIONS!r})")
+        env = {**os.environ, "PYTHONDONTWRITEBYTECODE": "1"}
+        env.pop("PYTHONPATH", None)
+        res = subprocess.run([sys.executable, "-c", code, str(entry), str(part), str(doc),
+                              str(stage / info["package"]), str(stage / BUILD_INFO)],
+                             capture_output=True, text=True, cwd=tmp, env=env)
         if res.returncode != 0:
             raise RuntimeError(f"building {dest.name} failed:\n{res.stdout}\n{res.stderr}")
+        tmp_target = dest.parent / f".{dest.name}.{os.getpid()}.tmp"
+        shutil.copyfile(part, tmp_target)
+        os.replace(tmp_target, dest)
 
 
 DEFAULT_WHEEL_SLOTS, DEFAULT_SPAN_SLOTS = 128, 10

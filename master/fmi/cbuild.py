@@ -13,11 +13,19 @@ slots, the added monitors), plus the axle parameters the C FMU reads instead of 
 ``config`` is accepted and ignored (a warning is logged when it is not empty);
 :func:`sprung_mass_parameters` turns a ``[sprung_mass]`` table into these parameters.
 
+The FMU simulates with its own defaults: the start values of ``n_axles`` and ``axle[j].*``
+are one ICE-3 power car (4 axles, ``vehicle_fmu.models.ice3_sprung_mass_defaults(1)``).
+
 Build: the system C compiler (``$CC``, else ``cc``/``gcc``) with the FMI 2.0 headers
 that fmpy ships (``fmpy/c-code``), on linux64::
 
-    cc -shared -fPIC -O2 -std=c99 -ffp-contract=off -I<fmpy>/c-code \
-       -DTTBI_WHEEL_SLOTS=128 -DTTBI_GUID="..." -o TtbiVehicleC.so ttbi_vehicle_c.c -lm
+    cc -shared -fPIC -O2 -std=c99 -ffp-contract=off -I<fmpy>/c-code -I<config> \
+       -o TtbiVehicleC.so ttbi_vehicle_c.c -lm
+
+where ``<config>/ttbi_vehicle_c_config.h`` (:func:`config_header`: the slot count, the GUID
+and the default axles) is written here. The FMU's ``sources/`` carries the C file and that
+header, listed in ``<SourceFiles>``, so an importer rebuilds the binary from them alone
+(``fmpy compile``; no -D option).
 
 ``-ffp-contract=off`` keeps a*b + c from being fused, so the C arithmetic matches numpy's.
 Like ``master.fmi.build``, a build-info file (``resources/ttbi_build.json``: slot count, a
@@ -45,6 +53,7 @@ import numpy as np
 from master.fmi.build_info import BUILD_INFO, built_info
 from master.paths import FMU_DIR, ROOT
 from master.errors import TtbiError
+from vehicle_fmu.models import ice3_sprung_mass_defaults
 
 log = logging.getLogger(__name__)
 
@@ -62,6 +71,14 @@ AXLE_PARAMETERS = ("offset", "sprung_mass", "stiffness", "damping", "unsprung_ma
 _AXLE_UNITS = {"offset": "m behind the front axle", "sprung_mass": "kg", "stiffness": "N/m",
                "damping": "N s/m", "unsprung_mass": "kg; 0 = the wheel follows the rail",
                "contact_stiffness": "N/m; 0 = rigid contact"}
+CONFIG_HEADER = "ttbi_vehicle_c_config.h"
+
+
+def default_axles() -> np.ndarray:
+    """(n_axles, 6) start values of the axle parameters (``AXLE_PARAMETERS`` order): one
+    ICE-3 power car of ``vehicle_fmu.models``."""
+    d = ice3_sprung_mass_defaults(1)
+    return np.column_stack([d["train"].axle_offsets] + [d[key] for key in AXLE_PARAMETERS[1:]])
 
 
 class CompilerNotFound(TtbiError):
@@ -92,16 +109,18 @@ def real_layout(wheel_slots: int) -> list[tuple[str, str, float | None, str | No
     for name in CAR_MONITORS:
         out += [(f"car[{i}].{name}", "output", None, "not computed by the sprung-mass model (0)")
                 for i in range(1, c + 1)]
-    for name in AXLE_PARAMETERS:
-        out += [(f"axle[{j}].{name}", "parameter", 0.0, f"axle {j}: {name} ({_AXLE_UNITS[name]})")
-                for j in range(1, c + 1)]
+    axles = default_axles()
+    for p, name in enumerate(AXLE_PARAMETERS):
+        out += [(f"axle[{j}].{name}", "parameter", float(axles[j - 1, p]) if j <= len(axles) else 0.0,
+                 f"axle {j}: {name} ({_AXLE_UNITS[name]})") for j in range(1, c + 1)]
     return out
 
 
 INTEGERS = [("n_cars", "parameter", 8, "accepted and ignored: each axle is its own car"),
             ("n_wheels", "output", None, "active wheel slots (2 n_axles)"),
             ("n_car_outputs", "output", None, "car slots with output (one per axle)"),
-            ("n_axles", "parameter", 0, "number of axles given by the axle[j].* parameters")]
+            ("n_axles", "parameter", len(default_axles()),
+             "number of axles given by the axle[j].* parameters (default: one ICE-3 power car)")]
 STRINGS = [("interface_version", "parameter", "ttbi-1", None),
            ("vehicle_type", "parameter", "sprung_mass", "only sprung_mass"),
            ("config", "parameter", "", "ignored by this FMU (a warning is logged when not empty)"),
@@ -114,7 +133,7 @@ def _esc(s: str) -> str:
 
 def model_description(wheel_slots: int, guid: str) -> str:
     """The modelDescription.xml text of the C vehicle FMU with ``wheel_slots`` slots."""
-    rows, outputs, index = [], [], 0
+    rows, outputs, deps, index = [], [], [], 0
 
     def add(name, vr, causality, typ, start, desc):
         nonlocal index
@@ -134,6 +153,8 @@ def model_description(wheel_slots: int, guid: str) -> str:
         rows.append(f"\t\t<ScalarVariable {attrs}>\n\t\t\t{elem}\n\t\t</ScalarVariable>")
         if causality == "output":
             outputs.append(f'\t\t\t<Unknown index="{index}"/>')
+            # no direct feedthrough: inputs enter the outputs only through doStep
+            deps.append(f'\t\t\t<Unknown index="{index}" dependencies=""/>')
 
     for vr, (name, caus, start, desc) in enumerate(real_layout(wheel_slots)):
         add(name, vr, caus, "Real", start, desc)
@@ -143,8 +164,22 @@ def model_description(wheel_slots: int, guid: str) -> str:
         add(name, vr, caus, "String", start, desc)
     template = (CSRC / "modelDescription.xml.in").read_text()
     date = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
+    files = "\n".join(f'\t\t\t<File name="{p.name}"/>' for p in _sources() if p.suffix == ".c")
     return template.format(model_identifier=MODEL_IDENTIFIER, guid=guid, date=date,
-                           variables="\n".join(rows), outputs="\n".join(outputs))
+                           variables="\n".join(rows), outputs="\n".join(outputs),
+                           outputs_dependencies="\n".join(deps), source_files=files)
+
+
+def config_header(wheel_slots: int, guid: str) -> str:
+    """The text of ``ttbi_vehicle_c_config.h``: the build configuration of the C source."""
+    axles = default_axles()
+    rows = ",\n".join("    {" + ", ".join(f"{v!r}" for v in row) + "}" for row in axles.tolist())
+    return (f"/* written by master/fmi/cbuild.py: the build configuration of ttbi_vehicle_c.c */\n"
+            f"#define TTBI_WHEEL_SLOTS {wheel_slots}\n"
+            f'#define TTBI_GUID "{guid}"\n'
+            f"#define TTBI_DEFAULT_N_AXLES {len(axles)}\n"
+            f"/* offset, sprung_mass, stiffness, damping, unsprung_mass, contact_stiffness */\n"
+            f"static const double TTBI_DEFAULT_AXLES[{len(axles)}][6] = {{\n{rows}\n}};\n")
 
 
 # --- parameters --------------------------------------------------------------------------
@@ -201,6 +236,7 @@ def build_info(wheel_slots: int, compiler: str) -> dict:
     for f in _sources() + [Path(__file__)]:
         h.update(f.name.encode())
         h.update(f.read_bytes())
+    h.update(repr(default_axles().tolist()).encode())
     return {"fmu": "vehicle_c", "wheel_slots": wheel_slots, "compiler": ver[0] if ver else compiler,
             "source_sha256": h.hexdigest()}
 
@@ -235,8 +271,10 @@ def build_vehicle_c(dest: str | Path = DEFAULT_DEST, wheel_slots: int = 128, for
     dest.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="ttbi_cbuild_") as tmp:
         so = Path(tmp) / f"{MODEL_IDENTIFIER}.so"
+        header = Path(tmp) / CONFIG_HEADER
+        header.write_text(config_header(wheel_slots, guid))
         cmd = [cc, "-shared", "-fPIC", "-O2", "-std=c99", "-ffp-contract=off", "-Wall",
-               f"-I{_fmi_headers()}", f"-DTTBI_WHEEL_SLOTS={wheel_slots}", f'-DTTBI_GUID="{guid}"',
+               f"-I{_fmi_headers()}", f"-I{tmp}",
                "-o", str(so), *[str(p) for p in _sources() if p.suffix == ".c"], "-lm"]
         res = subprocess.run(cmd, capture_output=True, text=True)
         if res.returncode != 0:
@@ -249,6 +287,7 @@ def build_vehicle_c(dest: str | Path = DEFAULT_DEST, wheel_slots: int = 128, for
             for src in _sources():
                 if src.suffix in (".c", ".h"):
                     z.write(src, f"sources/{src.name}")
+            z.write(header, f"sources/{CONFIG_HEADER}")
         tmp_target = dest / f".{FMU_NAME}.{os.getpid()}.tmp"
         shutil.copyfile(part, tmp_target)
         os.replace(tmp_target, fmu)

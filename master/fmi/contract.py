@@ -183,6 +183,20 @@ def check_fmu(path) -> Interface:
 BRIDGE_SUPPORT_INPUTS = ("ug_y", "ug_z", "vg_y", "vg_z", "ag_y", "ag_z")
 
 
+# Rail flexibility (issue 23): a bridge FMU may offer outputs wheel[k].<name> for
+# BRIDGE_FLEX_OUTPUTS (bridge_fmu.interface.FLEX_ROWS: d rail / d F of the same wheel and of
+# the other wheel of its wheelset, for the next step); without them the master's
+# "flexibility" coupling Jacobian falls back to the learned "wheel" model.
+BRIDGE_FLEX_OUTPUTS = ("c_yy", "c_yz", "c_zy", "c_zz", "cv_yy", "cv_yz", "cv_zy", "cv_zz",
+                       "cp_yy", "cp_yz", "cp_zy", "cp_zz", "cvp_yy", "cvp_yz", "cvp_zy", "cvp_zz")
+
+
+def has_flexibility(iface: Interface, n_wheels: int) -> bool:
+    """Whether the bridge FMU offers the flexibility outputs for wheels 1..n_wheels."""
+    return all(iface.types.get(f"wheel[{k}].{name}") == "Real"
+               for name in BRIDGE_FLEX_OUTPUTS for k in range(1, n_wheels + 1))
+
+
 def support_block(iface: Interface, name: str, n: int) -> np.ndarray:
     """Value references of ``support[1..n].name``, uint32 (n,)."""
     return np.array([iface.vr[f"support[{k}].{name}"] for k in range(1, n + 1)], dtype=np.uint32)

@@ -16,6 +16,9 @@ Both may offer ``get_state()``/``set_state(s)`` for iterative coupling with roll
 A bridge slave with seismic support motion (extension, issue 10) also has
 ``set_support(g)``, g (3, 2, m) rows (u, v, a), columns (y, z), m supports (1 = uniform),
 called before ``set_inputs`` with the values at the end of the step.
+A bridge slave may offer ``flexibility()`` (extension, issue 23): (16, nw) rows
+``contract.BRIDGE_FLEX_OUTPUTS``, d rail / d F under each wheel for the NEXT step, or None
+(not offered, or not known yet: before the first step).
 Arrays returned by ``get_outputs`` may be reused by the slave: copy what you keep.
 """
 from __future__ import annotations
@@ -24,9 +27,11 @@ import math
 
 import numpy as np
 
-from master.fmi.contract import (BRIDGE_SPAN_OUTPUTS, BRIDGE_SUPPORT_INPUTS, BRIDGE_WHEEL_INPUTS,
+from bridge_fmu.flexibility import RailFlexibility
+from master.fmi.contract import (BRIDGE_FLEX_OUTPUTS, BRIDGE_SPAN_OUTPUTS, BRIDGE_SUPPORT_INPUTS, BRIDGE_WHEEL_INPUTS,
                              BRIDGE_WHEEL_OUTPUTS, VEHICLE_CAR_OUTPUTS, VEHICLE_WHEEL_INPUTS,
-                             VEHICLE_WHEEL_OUTPUTS, check_support_motion, support_block)
+                             VEHICLE_WHEEL_OUTPUTS, check_support_motion, has_flexibility,
+                             support_block)
 from master.fmi.instance import FmuInstance
 
 
@@ -128,7 +133,10 @@ class FmuVehicle(_FmuState):
 class FmuBridge(_FmuState):
     """A bridge FMU as a bridge slave; ``n_wheels`` comes from the vehicle."""
 
-    def __init__(self, fmu: FmuInstance, params: dict, n_spans: int):
+    def __init__(self, fmu: FmuInstance, params: dict, n_spans: int, flexibility: bool = False):
+        # ``flexibility``: ask our bridge FMU for its flexibility outputs (extension, issue 23)
+        if flexibility and fmu.interface.has("flexibility_outputs"):
+            params = {**params, "flexibility_outputs": 1}
         self.fmu, self.params = fmu, params
         self.n_spans = n_spans
         self._support = None
@@ -147,6 +155,11 @@ class FmuBridge(_FmuState):
             + [iface.block("span", n, self.n_spans) for n in BRIDGE_SPAN_OUTPUTS]))
         self._nw4 = 4 * n_wheels
         self._buf = np.zeros((3, n_wheels))
+        # extension: the rail's flexibility under the wheels (issue 23), None if not offered
+        self._flex = (f.port(np.concatenate([iface.block("wheel", n, n_wheels)
+                                             for n in BRIDGE_FLEX_OUTPUTS]))
+                      if has_flexibility(iface, n_wheels) else None)
+        self._stepped = False
         # extension outputs of our bridge FMU: the modelled track (None if not offered)
         self.track = None
         if iface.has("track_x_start") and iface.has("track_x_end"):
@@ -172,11 +185,18 @@ class FmuBridge(_FmuState):
         v = self._out.get()
         return v[: self._nw4].reshape(4, -1), v[self._nw4:].reshape(4, -1)
 
+    def flexibility(self):
+        """(16, nw) flexibility of the next step (contract.BRIDGE_FLEX_OUTPUTS), or None."""
+        if self._flex is None or not self._stepped:
+            return None
+        return self._flex.get().reshape(16, -1)
+
     def init_end(self) -> None:
         self.fmu.exit_init()
 
     def do_step(self, t: float, h: float) -> None:
         self.fmu.do_step(t, h)
+        self._stepped = True
 
 
 class ModelVehicle:
@@ -238,6 +258,7 @@ class ModelBridge:
         # track's rails; bare girders ±inf (their supports do not move)
         self.track = ((model.x0, model.x_end) if hasattr(model, "x_end")
                       else (-math.inf, math.inf))
+        self._flex = RailFlexibility(model)
 
     def set_support(self, g) -> None:
         """Ground motion (3, 2, m) for a model with support motion enabled."""
@@ -264,6 +285,13 @@ class ModelBridge:
         mon = self.model.monitors()
         spans = np.vstack([mon[k] for k in ("mid_y", "mid_z", "mid_ay", "mid_az")])
         return rail, spans
+
+    def flexibility(self):
+        """(16, nw) flexibility of the next step (as our bridge FMU's outputs), or None
+        before the first step."""
+        if self._h is None:
+            return None
+        return self._flex.next_step(self._pad(self._x), self._h)[:, : len(self._x)]
 
     def init_end(self) -> None:
         self._init = False

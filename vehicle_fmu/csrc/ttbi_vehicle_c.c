@@ -28,8 +28,13 @@
  * `config` (a TOML path for the pythonfmu FMU) is NOT read here: a non-empty value is logged
  * as a warning and ignored. `train` and `n_cars` are accepted and ignored (explicit axles).
  *
- * Build-time macros: TTBI_WHEEL_SLOTS (N, even), TTBI_GUID (string). The variable layout
- * (value references) below must match master/cbuild.py, which writes modelDescription.xml.
+ * Build configuration: the header ttbi_vehicle_c_config.h, written by master/fmi/cbuild.py
+ * and shipped beside this file in the FMU's sources/ (so an importer rebuilds the FMU from
+ * sources/ alone, e.g. fmpy compile, without any -D option): TTBI_WHEEL_SLOTS (N, even),
+ * TTBI_GUID (the modelDescription's guid), TTBI_DEFAULT_N_AXLES and TTBI_DEFAULT_AXLES (the
+ * start values of n_axles and axle[j].*: one ICE-3 power car, so the FMU simulates with its
+ * own defaults). The variable layout (value references) below must match master/cbuild.py,
+ * which writes modelDescription.xml.
  */
 #include <math.h>
 #include <stdarg.h>
@@ -38,13 +43,8 @@
 #include <string.h>
 
 #include "fmi2Functions.h"
+#include "ttbi_vehicle_c_config.h"
 
-#ifndef TTBI_WHEEL_SLOTS
-#define TTBI_WHEEL_SLOTS 128
-#endif
-#ifndef TTBI_GUID
-#define TTBI_GUID "ttbi-vehicle-c-unversioned"
-#endif
 
 #define NW TTBI_WHEEL_SLOTS          /* wheel slots */
 #define NC (NW / 2)                  /* car slots = axle slots */
@@ -123,6 +123,9 @@ static void set_start_values(State *s) {
     memset(s, 0, sizeof *s);
     s->r[VR_SPEED] = 200.0 / 3.6;
     s->ints[VI_N_CARS] = 8;
+    s->ints[VI_N_AXLES] = TTBI_DEFAULT_N_AXLES;
+    for (i = 0; i < 6 * TTBI_DEFAULT_N_AXLES; i++)
+        s->r[VR_APAR(i % 6, i / 6)] = TTBI_DEFAULT_AXLES[i / 6][i % 6];
     for (i = 0; i < N_STR; i++) strncpy(s->str[i], START_STR[i], STR_MAX - 1);
     s->mode = MODE_INSTANTIATED;
     s->params_dirty = 1;

@@ -1,0 +1,69 @@
+"""What the pythonfmu FMUs declare (issue 21, item 3): a unit (UnitDefinitions with SI base
+units) and a description on every Real, ``dependencies=""`` on the Outputs (no direct
+feedthrough within a communication point), InitialUnknowns without ``dependencies`` (all
+knowns: initialization recomputes the outputs from the inputs), a DefaultExperiment; and
+``fmpy validate`` still passes. The C FMU: tests/test_c_fmu.py."""
+import zipfile
+from xml.etree import ElementTree
+
+import pytest
+from fmpy import read_model_description, simulate_fmu
+from fmpy.validation import validate_fmu
+
+from vehicle_fmu.fmi_base import SI_UNITS
+
+pytestmark = pytest.mark.fmu
+
+# contract variables -> the unit they must declare (DESIGN.md §2)
+EXPECTED = {
+    "vehicle": {"speed": "m/s", "x_front": "m", "wheel[1].x": "m", "wheel[1].Fz": "N",
+                "wheel[3].rail_z": "m", "wheel[3].rail_vz": "m/s", "wheel[2].irr_y": "m",
+                "wheel[2].irr_vy": "m/s", "car[1].az": "m/s2", "wheel[1].Q": "N",
+                "wheel[1].QP": "1"},
+    "bridge": {"span_length": "m", "girder_E": "Pa", "girder_rho": "kg/m3", "girder_A": "m2",
+               "girder_Iy": "m4", "damping_ratio": "1", "wheel[1].x": "m", "wheel[1].Fz": "N",
+               "wheel[1].rail_z": "m", "wheel[1].rail_vy": "m/s", "span[1].mid_z": "m",
+               "span[1].mid_az": "m/s2", "support[1].ag_y": "m/s2"},
+}
+
+
+def _root(path):
+    with zipfile.ZipFile(path) as z:
+        return ElementTree.fromstring(z.read("modelDescription.xml"))
+
+
+@pytest.mark.parametrize("role", ["vehicle", "bridge"])
+def test_every_real_has_an_si_unit_and_a_description(fmus, role):
+    assert validate_fmu(str(fmus[role])) == []
+    root = _root(fmus[role])
+    defs = {u.get("name"): u.find("BaseUnit").attrib for u in root.find("UnitDefinitions")}
+    for name, base in defs.items():
+        assert {k: int(v) for k, v in base.items()} == SI_UNITS[name], name
+    reals = [(v.get("name"), v.get("description"), v.find("Real").get("unit"))
+             for v in root.find("ModelVariables") if v.find("Real") is not None]
+    assert len(reals) > 1000
+    assert [n for n, d, u in reals if not d] == []
+    assert [n for n, d, u in reals if u not in defs] == []
+    units = {n: u for n, _, u in reals}
+    for name, unit in EXPECTED[role].items():
+        assert units[name] == unit, (name, units[name])
+
+
+@pytest.mark.parametrize("role", ["vehicle", "bridge"])
+def test_no_direct_feedthrough_and_a_default_experiment(fmus, role):
+    md = read_model_description(str(fmus[role]))
+    assert md.outputs and all(u.dependencies == [] for u in md.outputs)
+    assert md.initialUnknowns and all(u.dependencies is None or u.dependencies == []
+                                      for u in md.initialUnknowns)
+    root = _root(fmus[role])
+    for u in root.find("ModelStructure/Outputs"):
+        assert u.get("dependencies") == ""
+    for u in root.find("ModelStructure/InitialUnknowns"):
+        assert u.get("dependencies") is None     # depends on all knowns during initialization
+    de = md.defaultExperiment
+    assert (float(de.startTime), float(de.stopTime), float(de.stepSize)) == (0.0, 1.0, 1e-3)
+
+
+def test_the_vehicle_simulates_with_its_own_defaults(fmus):
+    res = simulate_fmu(str(fmus["vehicle"]), output=["wheel[1].Fz", "car[1].az"])
+    assert len(res) == 1001 and res["wheel[1].Fz"][0] < -1e4
