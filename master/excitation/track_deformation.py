@@ -8,6 +8,10 @@ pier-top displacements (``master.excitation.seismic``: ``pga_g`` with ``record``
 the scenario's [irregularity] profile by ``add_deformation`` (called from
 ``master.excitation.composite.make_profile``). The deformation is computed once per scenario and grid and cached.
 
+With ``seismic_model = "nonlinear"`` the seismic part is instead the rails' residual
+of the nonlinear bridge analysis (``master.excitation.residual``, ``bridge_fmu.seismic``), added on
+the same grid; the pier-oscillator path (``seismic_model = "pier_oscillator"``, the default) is unchanged.
+
 The mapping uses the slab-track parameters of the scenario (``master.scenario.resolve.slab_params``)
 whatever the bridge FMU's ``track``: for ``track = "none"`` (bare girders) the rail deformation of
 the slab track is then applied as an irregularity, the cheap setup of the end-to-end comparison.
@@ -23,6 +27,7 @@ from master.excitation.profiles import GridProfile
 from master.scenario.spec import Scenario
 from bridge_fmu.mapping import rail_deformation
 from master.excitation.creep import GirderCreep
+from master.excitation.residual import nonlinear_residual
 from master.excitation.seismic import pier_residuals
 from master.scenario.resolve import slab_params
 
@@ -65,11 +70,22 @@ def read_pier_offsets_csv(path, n_spans: int) -> np.ndarray:
     return out
 
 
+def uses_nonlinear(scn: Scenario) -> bool:
+    """True when the seismic residual comes from the nonlinear bridge analysis
+    (``seismic_model = "nonlinear"``, a PGA, no pier offsets given)."""
+    d = scn.deformation
+    return (d.seismic_model == "nonlinear" and bool(d.pga_g) and not d.pier_offsets
+            and not d.pier_offsets_file)
+
+
 def seismic_of(scn: Scenario, params=None):
     """(pier_offsets (n_spans+1, 2) in m, SeismicResult or None): the residual (y, z) of every
-    support line (abutments 0) from [deformation]."""
+    support line (abutments 0) from [deformation]; zeros with the nonlinear model (its residual
+    is the rails' own, ``rail_deformation_for``)."""
     d, n = scn.deformation, scn.bridge.n_spans
     offs = np.zeros((n + 1, 2))
+    if uses_nonlinear(scn):
+        return offs, None
     if d.pier_offsets:
         offs[1:-1, 0] = d.pier_offsets
         return offs, None
@@ -99,8 +115,15 @@ def rail_deformation_for(scn: Scenario, x_grid=None, *, camber=None, pier_offset
     if scn.deformation.bearing_offsets:   # lateral only: (n_spans, start/end, (y, z))
         bear = np.zeros((scn.bridge.n_spans, 2, 2))
         bear[:, :, 0] = np.asarray(scn.deformation.bearing_offsets, dtype=float)
-    return rail_deformation(params, girder_camber=a, pier_offsets=offs, x_grid=x_grid,
-                            bearing_offsets=bear, camber_shape=scn.deformation.camber_shape)
+    r = rail_deformation(params, girder_camber=a, pier_offsets=offs, x_grid=x_grid,
+                         bearing_offsets=bear, camber_shape=scn.deformation.camber_shape)
+    if pier_offsets is None and uses_nonlinear(scn):
+        d = scn.deformation
+        nl = nonlinear_residual(params, d.record, d.pga_g, d.seed, r["x"])
+        for c in ("y_left", "z_left", "y_right", "z_right"):
+            r[c] = r[c] + nl[c]
+        r["seismic_summary"] = nl["summary"]
+    return r
 
 
 def deformation_on(scn: Scenario, x0: float, dx: float, n: int) -> GridProfile:

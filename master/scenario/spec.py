@@ -32,7 +32,7 @@ RANDOM_METHODS = ("fft", "series")
 SPECTRA = ("german_low", "german_high", "china_hsr") + tuple(f"fra_{i}" for i in range(1, 7))
 # allowed values that master.scenario.load checks by its own literals (documentation here)
 COUPLING_PREDICTORS = (0, 1, 2)
-COUPLING_JACOBIANS = ("wheel", "none")
+COUPLING_JACOBIANS = ("wheel", "flexibility", "none")
 # the built-in trains of vehicle_fmu/trains.py (names are case-insensitive there)
 TRAINS = ("ice3",) + tuple(f"hslm-a{i}" for i in range(1, 11))
 TRACKS = ("none", "slab")
@@ -253,6 +253,7 @@ SEISMIC_RECORDS = ("elcentro", "synthetic")
 # shapes of bridge_fmu/mapping.py CAMBER_SHAPES
 CEMENT_CLASSES = ("S", "N", "R")
 CAMBER_SHAPES = ("parabolic", "sine")
+SEISMIC_MODELS = ("nonlinear", "pier_oscillator")
 
 
 @dataclass(frozen=True)
@@ -278,13 +279,21 @@ class DeformationSpec:
     cement_class: str = key("N", values=CEMENT_CLASSES, doc="the creep models' cement type")
     camber_shape: str = key("parabolic", values=CAMBER_SHAPES, doc="camber shape along each span")
     pga_g: float = key(
-        0.0, unit="g", doc="main-shock peak ground acceleration; residual pier-top displacements "
-                           "from a bilinear pier oscillator (master/excitation/seismic.py); "
-                           "0 = no seismic residual")
+        0.0, unit="g", doc="main-shock peak ground acceleration; the residual rail deformation "
+                           "comes from `seismic_model`; 0 = no seismic residual")
     record: str = key(
         "elcentro", values=SEISMIC_RECORDS,
         doc="El Centro 1940 N–S scaled to the PGA (the same record at every pier, yield "
             "strengths scattered) or seeded Kanai–Tajimi/Clough–Penzien motions (one per pier) "
+            "(master/excitation/seismic.py)")
+    seismic_model: str = key(
+        "pier_oscillator", values=SEISMIC_MODELS,
+        doc="residual rail deformation of the main shock: `nonlinear` (new, transverse only, "
+            "about 90 s per analysis, cached; not yet the default: issue 20) = time history of the "
+            "transverse slab-track bridge model with sliding/yielding bearings, shear keys, "
+            "sliding layer, stoppers, fasteners and piers (bridge_fmu/seismic, parameters and "
+            "sources in bridge_fmu/seismic_params.toml; master/excitation/residual.py); "
+            "`pier_oscillator` = bilinear pier SDOFs mapped to the rails "
             "(master/excitation/seismic.py)")
     seed: int = key(1, doc="synthetic motions / pier strength scatter")
     n_motions: int = key(

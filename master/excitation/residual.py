@@ -1,0 +1,125 @@
+"""Residual rail deformation of the main shock from the nonlinear bridge analysis (issue 20).
+
+The scenario's [deformation] keys (``record`` elcentro/synthetic, ``pga_g``, ``seed``) give one
+ground motion, applied uniformly at every support in y: El Centro 1940 N–S scaled to the PGA
+(``master.excitation.seismic.load_elcentro``) or the first seeded Kanai–Tajimi/Clough–Penzien
+sample of ``SeedSequence(seed)`` (``SyntheticMotion``; the pier-oscillator model gives every pier
+its own sample, a uniform excitation needs one). ``bridge_fmu.seismic.residual_rails`` runs the
+transverse slab-track model (parameters: the scenario's ``SlabParams`` and
+``bridge_fmu/seismic_params.toml``) and returns the rails' residual y (z = 0: transverse model)
+straight from the model, no second mapping. Results are cached per (bridge parameters, seismic
+parameters, motion, PGA): in a dict keyed by their sha256 and as ``<hash>.npz`` under the user's
+cache folder (``$XDG_CACHE_HOME`` or ``~/.cache``, ``ttbi/residual/``; ``TTBI_NO_DISK_CACHE=1``
+turns the disk cache off).
+"""
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+
+from bridge_fmu.seismic import (SeismicParams, hermite_on_grid, params_key, rail_nodes,
+                                residual_rails, seismic_params)
+from master.excitation.seismic import GroundMotion, SyntheticMotion, load_elcentro
+
+_MEMO: dict = {}
+COLUMNS = ("y_left", "z_left", "y_right", "z_right")
+
+
+def ground_motion(record: str, pga_g: float, seed: int = 1) -> GroundMotion:
+    """The uniform main-shock motion (m/s²) of [deformation] record / pga_g / seed."""
+    if record == "elcentro":
+        return load_elcentro(pga_g)
+    if record == "synthetic":
+        ss = np.random.SeedSequence(seed).spawn(1)[0]
+        return SyntheticMotion().sample(np.random.default_rng(ss), pga_g)
+    raise ValueError(f"record {record!r}: expected 'elcentro' or 'synthetic'")
+
+
+def cache_dir() -> Path | None:
+    if os.environ.get("TTBI_NO_DISK_CACHE"):
+        return None
+    root = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(root) / "ttbi" / "residual"
+
+
+def _load(path: Path):
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            nodes = {k: z[k] for k in ("x", "y_left", "th_left", "y_right", "th_right")}
+            return nodes, json.loads(str(z["summary"]))
+    except (OSError, KeyError, ValueError):
+        return None
+
+
+def _save(path: Path, nodes: dict, summary: dict) -> None:
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_suffix(".tmp.npz")
+        np.savez(tmp, summary=json.dumps(summary), **nodes)
+        os.replace(tmp, path)
+    except OSError:
+        pass
+
+
+def summary_of(res, gm: GroundMotion, pga_g: float) -> dict:
+    """The JSON-able summary of a ``bridge_fmu.seismic.SeismicResidual``."""
+    return {"pga_g": pga_g, "record": gm.name, "cpu_s": res.cpu_s,
+            "energy_error": res.energy.error,
+            "groups": [g.as_row() | {"x_yielded": g.x_yielded} for g in res.groups]}
+
+
+def remember(params, gm: GroundMotion, pga_g: float, res, sp: SeismicParams | None = None):
+    """Put an analysis done elsewhere (e.g. with histories) into the caches."""
+    sp = sp or seismic_params()
+    key = params_key(params, sp, np.asarray(gm.acc, dtype=float), gm.dt, pga_g)
+    hit = (rail_nodes(res.model, res.analysis.u_res), summary_of(res, gm, pga_g))
+    _MEMO[key] = hit
+    folder = cache_dir()
+    if folder is not None:
+        _save(folder / f"{key}.npz", *hit)
+    return hit
+
+
+def nodal_residual(params, gm: GroundMotion, pga_g: float, sp: SeismicParams | None = None):
+    """(rail nodes dict, summary dict) of one analysis, cached in memory and on disk."""
+    sp = sp or seismic_params()
+    key = params_key(params, sp, np.asarray(gm.acc, dtype=float), gm.dt, pga_g)
+    hit = _MEMO.get(key)
+    folder = cache_dir()
+    if hit is None and folder is not None:
+        hit = _load(folder / f"{key}.npz")
+    if hit is None:
+        res = residual_rails(params, sp, gm.acc, gm.dt)
+        hit = (rail_nodes(res.model, res.analysis.u_res), summary_of(res, gm, pga_g))
+        if folder is not None:
+            _save(folder / f"{key}.npz", *hit)
+    if len(_MEMO) > 32:
+        _MEMO.clear()
+    _MEMO[key] = hit
+    return hit
+
+
+def nonlinear_residual(params, record: str, pga_g: float, seed: int, x_grid,
+                       sp: SeismicParams | None = None) -> dict:
+    """The rails' residual on x_grid (m): dict of x, y_left, z_left, y_right, z_right (m) and
+    the analysis ``summary`` (parts that slipped/yielded, energy error, CPU time)."""
+    x_grid = np.asarray(x_grid, dtype=float)
+    out = {"x": x_grid}
+    if not pga_g:
+        out.update({c: np.zeros(x_grid.size) for c in COLUMNS})
+        out["summary"] = {"pga_g": 0.0, "groups": []}
+        return out
+    nodes, summary = nodal_residual(params, ground_motion(record, pga_g, seed), pga_g, sp)
+    for side in ("left", "right"):
+        out[f"y_{side}"] = hermite_on_grid(nodes["x"], nodes[f"y_{side}"], nodes[f"th_{side}"],
+                                           x_grid)
+        out[f"z_{side}"] = np.zeros(x_grid.size)
+    out["summary"] = summary
+    return out
+
+
+__all__ = ["COLUMNS", "cache_dir", "ground_motion", "nodal_residual", "nonlinear_residual",
+           "remember", "summary_of"]

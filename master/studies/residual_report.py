@@ -1,0 +1,129 @@
+"""``residual_report``: the paper's Fig. 4 from the nonlinear seismic analysis (issue 20).
+
+For each PGA: one main-shock analysis of the transverse slab-track bridge (``bridge_fmu.seismic``,
+motion from the scenario's [deformation] record/seed, ``master.excitation.residual``), with the
+element histories kept for the hysteresis loops; the result also fills the residual cache the
+crossings use. Writes ``residual.csv`` (pga_g, x, y_left, z_left, y_right, z_right; g, m; one
+row per PGA and grid point, 0.25 m over the modelled track), ``residual_fig4.png`` (rail
+lateral residual per PGA), ``residual_hysteresis.png`` (force–deformation loop of the element
+with the largest slip in each group that slipped or yielded, per PGA) and ``residual_parts.csv``
+/ ``residual_parts.md`` (which parts slipped or yielded at each PGA).
+"""
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+import numpy as np
+
+from bridge_fmu.seismic import rail_shape, residual_rails, seismic_params
+from master.excitation.residual import ground_motion, remember
+from master.scenario.resolve import slab_params
+from master.scenario.spec import Scenario
+
+DX = 0.25
+PART_COLUMNS = ("pga_g", "part", "n", "n_yielded", "max_plastic_mm", "max_peak_mm",
+                "dissipated_kJ")
+
+
+def _pyplot():
+    import matplotlib            # heavy: only when a figure is drawn
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    return plt
+
+
+def _analyses(scn: Scenario, pgas, record_every: int):
+    params, sp, d = slab_params(scn), seismic_params(), scn.deformation
+    out = []
+    for pga in pgas:
+        gm = ground_motion(d.record, pga, d.seed)
+        res = residual_rails(params, sp, gm.acc, gm.dt, record_every=record_every)
+        remember(params, gm, pga, res, sp)
+        out.append((pga, res))
+    return params, out
+
+
+def _write_csv(path: Path, params, runs) -> None:
+    xa, xb = params.x_track
+    x = xa + DX * np.arange(int(np.floor((xb - xa) / DX + 1e-9)) + 1)
+    with open(path, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["pga_g", "x", "y_left", "z_left", "y_right", "z_right"])
+        for pga, res in runs:
+            yl, yr = rail_shape(res.model, res.analysis.u_res, x)   # 0 off the modelled rails
+            cols = [yl, np.zeros_like(x), yr, np.zeros_like(x)]
+            for i, xi in enumerate(x):
+                w.writerow([f"{pga:g}", f"{xi:.4f}"] + [f"{c[i]:.6e}" for c in cols])
+
+
+def _plot_fig4(path: Path, params, runs) -> None:
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(9, 4))
+    for pga, res in runs:
+        ax.plot(res.x, 1e3 * res.y_left, label=f"{pga:g} g")
+    for s in range(params.n_spans + 1):
+        ax.axvline(params.x_bridge + s * params.span_length, color="0.8", lw=0.8, zorder=0)
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("residual rail lateral displacement (mm)")
+    ax.set_title("Rail irregularity from residual structural deformation (nonlinear analysis)")
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def _plot_loops(path: Path, runs) -> None:
+    plt = _pyplot()
+    names = sorted({g.name for _, r in runs for g in r.groups if g.n_yielded})
+    if not names:
+        names = ["bearing_guided"]
+    fig, axes = plt.subplots(1, len(names), figsize=(3.2 * len(names), 3.2), squeeze=False)
+    for ax, name in zip(axes[0], names):
+        for pga, res in runs:
+            g = next(e for e in res.element_groups if e.name == name)
+            dh, fh = res.analysis.elem_hist[name]
+            i = int(np.argmax(np.abs(g.plastic)))
+            ax.plot(1e3 * dh[:, i], 1e-3 * fh[:, i], lw=0.7, label=f"{pga:g} g")
+        ax.set_title(name, fontsize=9)
+        ax.set_xlabel("deformation (mm)")
+        ax.set_ylabel("force (kN)")
+    axes[0][0].legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def _write_parts(csv_path: Path, md_path: Path, runs) -> None:
+    rows = [{"pga_g": pga} | g.as_row() for pga, res in runs for g in res.groups]
+    with open(csv_path, "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=PART_COLUMNS, extrasaction="ignore")
+        w.writeheader()
+        for r in rows:
+            w.writerow({k: (f"{v:.4g}" if isinstance(v, float) else v) for k, v in r.items()})
+    lines = ["| PGA (g) | max residual (mm) | slipped / yielded (count, max slip mm) |",
+             "|---|---|---|"]
+    for pga, res in runs:
+        parts = ", ".join(f"{g.name} ({g.n_yielded}/{g.n}, {1e3 * g.max_plastic:.2f})"
+                          for g in res.groups if g.n_yielded) or "none"
+        lines.append(f"| {pga:g} | {1e3 * np.max(np.abs(res.y_left)):.3f} | {parts} |")
+    md_path.write_text("\n".join(lines) + "\n")
+
+
+def residual_report(scn: Scenario, pgas, out_dir, *, record_every: int = 8) -> list[Path]:
+    """Residual rail deformation at each PGA in ``pgas`` (g) of the scenario's bridge and
+    [deformation] motion; writes the files of the module notes into ``out_dir`` and returns
+    their paths."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    params, runs = _analyses(scn, [float(p) for p in pgas], record_every)
+    paths = [out / "residual.csv", out / "residual_fig4.png", out / "residual_hysteresis.png",
+             out / "residual_parts.csv", out / "residual_parts.md"]
+    _write_csv(paths[0], params, runs)
+    _plot_fig4(paths[1], params, runs)
+    _plot_loops(paths[2], runs)
+    _write_parts(paths[3], paths[4], runs)
+    return paths
+
+
+__all__ = ["residual_report"]
