@@ -44,6 +44,7 @@ from master.scenario.resolve import slab_params
 from master.studies.aftershock_map import aftershock_map
 from master.studies.coupling_study import SCHEMES, coupling_study, write_study
 from master.studies.paper_report import write_report
+from master.studies.residual_report import residual_report
 from master.studies.ssp import export_ssp
 from master.studies.sweep import QUANTITIES, run_sweep, sweep_status
 from master.uq.executor import Execution
@@ -254,6 +255,18 @@ def _aftershock_map(args) -> int:
     return 0 if all(p["ok"] for p in res["points"]) else 1
 
 
+def _residual(args) -> int:
+    scn = load_scenario(args.scenario, args.set or ())
+    pgas = [float(v) for v in args.pgas.split(",")]
+    out = Path(args.out) if args.out else Path.cwd() / "out" / f"{scn.run.name}_residual"
+    with claim(out, force=args.force) as out, STOP.handling_signals():
+        files = residual_report(scn, pgas, out)
+    print("wrote:")
+    for f in files:
+        print(f"  {f}")
+    return 0
+
+
 def _contact_geometry(args) -> int:
     try:
         res = contact_geometry_main(args.wheel, args.rail, args.out, gauge=args.gauge,
@@ -413,6 +426,13 @@ def _add_tool_commands(sub, common) -> None:
     am.add_argument("--out", help="output folder (default: ./out/<run name>_map)")
     am.add_argument("--force", action="store_true", help="write into --out even if another run holds it")
     am.set_defaults(func=_aftershock_map)
+    rs = sub.add_parser("residual", parents=[common], help="residual rail deformation of the main shock "
+                        "from the nonlinear seismic analysis of the slab-track bridge (paper Fig. 4)")
+    _scenario_argument(rs)
+    rs.add_argument("--pgas", default="0.1,0.2,0.3,0.4", help="main-shock PGAs (g), comma-separated")
+    rs.add_argument("--out", help="output folder (default: ./out/<run name>_residual)")
+    rs.add_argument("--force", action="store_true", help="write into --out even if another run holds it")
+    rs.set_defaults(func=_residual)
     v = sub.add_parser("validate-fmu", parents=[common], help="check an FMU: archive, fmpy validate, the ttbi-1 contract, then load and step it in a child process")
     v.add_argument("fmu")
     v.add_argument("--static", action="store_true",
@@ -441,15 +461,27 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+class _StderrHandler(logging.StreamHandler):
+    """Writes to whatever ``sys.stderr`` is at the time of each message (a test harness or a
+    caller may replace it after the handler was made)."""
+
+    @property
+    def stream(self):
+        return sys.stderr
+
+    @stream.setter
+    def stream(self, value):   # StreamHandler.__init__ sets it; the property decides
+        pass
+
+
 def configure_logging(quiet: bool = False, verbose: bool = False) -> None:
     """Messages of the ``master`` loggers to stderr, one line each: INFO by default,
     WARNING with ``quiet``, DEBUG with ``verbose``."""
     level = logging.DEBUG if verbose else logging.WARNING if quiet else logging.INFO
     logger = logging.getLogger("master")
     logger.setLevel(level)
-    if not any(getattr(h, "ttbi", False) for h in logger.handlers):
-        handler = logging.StreamHandler()
-        handler.ttbi = True
+    if not any(isinstance(h, _StderrHandler) for h in logger.handlers):
+        handler = _StderrHandler()
         handler.setFormatter(logging.Formatter("%(message)s"))
         logger.addHandler(handler)
 

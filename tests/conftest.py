@@ -5,6 +5,9 @@ import os
 # One BLAS thread: on 2 cores shared by the FMUs and pytest, OpenBLAS threads in eigh
 # contend (measured: one KLE test 83 s with default threads, 9 s with one).
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+# the nonlinear seismic residual is cached on disk for users; tests must not read or write
+# what another run left there (master/excitation/residual.py)
+os.environ["TTBI_NO_DISK_CACHE"] = "1"
 
 import pytest  # noqa: E402
 

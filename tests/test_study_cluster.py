@@ -62,7 +62,11 @@ def test_study_on_an_external_scheduler_with_separate_worker_folders(tmp_path, f
                                           "--nworkers", "1", "--no-dashboard", "--local-directory", str(wdir)],
                                 wdir, wdir / "tmp"))
         import json
+
+        from distributed import Client
         address = json.loads(sched_file.read_text())["address"]
+        with Client(address, timeout=60) as client:     # both workers in before the study starts
+            client.wait_for_workers(2, timeout=120)
         scn = load_scenario(SMALL)
         far = run_study(scn, "mcs", samples=2, out_dir=tmp_path / "cluster", plots=False,
                         execution=Execution(scheduler=address, progress=False)).dataset
