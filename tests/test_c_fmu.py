@@ -12,12 +12,13 @@ import pytest
 from fmpy import extract, read_model_description, simulate_fmu
 from fmpy.build import build_platform_binary
 from fmpy.util import create_zip_archive
-from fmpy.validation import validate_fmu
+
 
 from master.fmi.cbuild import build_vehicle_c, default_axles, find_compiler, sprung_mass_parameters
 from master.fmi.contract import check_vehicle
 from master.errors import FMUCallError
 from master.fmi.instance import FmuInstance
+from master.fmi.validate import fmpy_problems
 from master.crossing import run
 from master.scenario.load import scenario_from_dict
 from master.fmi.slaves import FmuVehicle
@@ -40,7 +41,7 @@ def c_fmu(fmus):
 
 
 def test_model_description_matches_the_pythonfmu_vehicle(c_fmu, fmus):
-    assert validate_fmu(str(c_fmu)) == []
+    assert fmpy_problems(str(c_fmu), [v.name for v in read_model_description(str(c_fmu)).modelVariables]) == []
     iface = check_vehicle(c_fmu)
     assert (iface.n_slots, iface.n_groups) == (128, 64)
     py = {v.name: (v.type, v.causality, v.variability)

@@ -8,8 +8,8 @@ from xml.etree import ElementTree
 
 import pytest
 from fmpy import read_model_description, simulate_fmu
-from fmpy.validation import validate_fmu
 
+from master.fmi.validate import fmpy_problems
 from vehicle_fmu.fmi_base import SI_UNITS
 
 pytestmark = pytest.mark.fmu
@@ -34,8 +34,9 @@ def _root(path):
 
 @pytest.mark.parametrize("role", ["vehicle", "bridge"])
 def test_every_real_has_an_si_unit_and_a_description(fmus, role):
-    assert validate_fmu(str(fmus[role])) == []
+    # fmpy's checks (its own slow name parser: tests/test_fmus_standalone.py, marked slow)
     root = _root(fmus[role])
+    assert fmpy_problems(str(fmus[role]), [v.get("name") for v in root.find("ModelVariables")]) == []
     defs = {u.get("name"): u.find("BaseUnit").attrib for u in root.find("UnitDefinitions")}
     for name, base in defs.items():
         assert {k: int(v) for k, v in base.items()} == SI_UNITS[name], name

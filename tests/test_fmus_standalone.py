@@ -1,10 +1,12 @@
 """Each FMU alone through fmpy, against closed forms (issue 2, 'What it must show')."""
 import numpy as np
 import pytest
+from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
 from master.fmi.contract import check_bridge, check_vehicle
 from master.fmi.instance import FmuInstance
+from master.fmi.validate import fmpy_problems
 from master.fmi.slaves import FmuBridge, FmuVehicle
 from tests.references import beam_frequency, fryba_moving_force
 
@@ -48,9 +50,20 @@ def bridge(fmus):
         d.close()
 
 
+@pytest.mark.slow   # fmpy's own check parses every variable name: 17 s for vehicle.fmu
 def test_both_fmus_pass_fmpy_validate_and_the_contract(fmus):
     for role, path in fmus.items():
         assert validate_fmu(str(path)) == [], role
+    assert check_vehicle(fmus["vehicle"]).n_slots == 128
+    assert check_bridge(fmus["bridge"]).n_groups == 10
+
+
+def test_the_fmus_pass_fmpy_validate_fast(fmus):
+    """fmpy's checks with only the unusual variable names handed to its name parser
+    (``master.fmi.validate.fmpy_problems``; equal to fmpy's own on these FMUs, the slow test)."""
+    for role, path in fmus.items():
+        md = read_model_description(str(path))
+        assert fmpy_problems(str(path), [v.name for v in md.modelVariables]) == [], role
     assert check_vehicle(fmus["vehicle"]).n_slots == 128
     assert check_bridge(fmus["bridge"]).n_groups == 10
 

@@ -120,6 +120,7 @@ def test_elastic_run_equals_linear_newmark():
     assert np.max(np.abs(ana.u_end - ref)) <= 1e-9 * np.max(np.abs(ref))
 
 
+@pytest.mark.slow     # 12 s; the step convergence is also recorded in docs/models.md
 def test_residual_converges_with_the_time_step():
     p, sp = _small_bridge(), seismic_params()
     gm = load_elcentro(0.3)

@@ -43,6 +43,7 @@ def _start(cmd, cwd: Path, env_tmp: Path):
 
 
 @pytest.mark.fmu
+@pytest.mark.slow     # 20 s: a scheduler and two worker processes; run with -m slow
 def test_study_on_an_external_scheduler_with_separate_worker_folders(tmp_path, fmus):
     """Two MCS samples of study_small through `dask scheduler` + `dask worker` processes
     started in folders of their own: equal to the serial study bit for bit."""

@@ -87,6 +87,7 @@ def test_centre_sweep_equals_the_single_crossings_and_resumes(tmp_path):
 
 
 @pytest.mark.fmu
+@pytest.mark.slow     # 14 s; the cv sweep below runs the same machinery in the default suite
 def test_npem_sweep_reports_the_studies_max_response(tmp_path):
     scn = _small(x="vehicle.speed_kmh", x_values=[180.0, 220.0])
     res = run_sweep(scn, out_dir=tmp_path / "sw", execution=Execution(workers=0, progress=False))
@@ -169,7 +170,7 @@ def test_report_names_the_wheel_rail_contact_of_each_result():
 
 
 @pytest.mark.fmu
-@pytest.mark.parametrize("control, runs", [("linear", 3), ("npem", 5)])
+@pytest.mark.parametrize("control, runs", [("linear", 3), pytest.param("npem", 5, marks=pytest.mark.slow)])
 def test_cv_sweep_matches_the_npem_of_every_point_and_shares_its_control(tmp_path, control, runs):
     """statistic = "cv": one control study (linear, 3 runs, or NPEM, 5 runs) at the control point
     (the scenario's own damping 0.03), 6 MCS samples per point with its surrogate as control

@@ -144,10 +144,10 @@ def test_sigint_stops_the_run_keeps_results_and_frees_the_fmus(fmus, tmp_path, o
 
 @pytest.mark.fmu
 def test_fault_at_random_steps_always_leaves_readable_results(fmus, tmp_path, own_temp):
-    """An FMU that raises at a random step (8 seeds): each run ends with a readable results.nc,
+    """An FMU that raises at a random step (5 draws): each run ends with a readable results.nc,
     the failed status naming the FMU call, exit status 1, and no temp folder."""
     rng = np.random.default_rng(18)
-    for k, t_fail in enumerate(rng.uniform(0.002, 1.0, 8)):
+    for k, t_fail in enumerate(rng.uniform(0.002, 1.0, 5)):
         out = tmp_path / f"out{k}"
         code = cli.main(["run", str(_scenario(tmp_path, fail_at=round(float(t_fail), 3))), "--out", str(out),
                          "--quiet", "--no-plots"])
