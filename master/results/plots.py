@@ -35,13 +35,17 @@ def plot_spans(ds: xr.Dataset, out: Path) -> list[Path]:
         ax1.legend(ncol=5, fontsize=8)
         ax1.grid(alpha=0.3)
         ax2.grid(alpha=0.3)
-        fig.suptitle(_title(ds), fontsize=8)
-        fig.tight_layout()
-        p = out / f"spans_{kind}.png"
-        fig.savefig(p, dpi=110)
-        plt.close(fig)
-        files.append(p)
+        files.append(_save(fig, ds, out / f"spans_{kind}.png"))
     return files
+
+
+def _save(fig, ds: xr.Dataset, path: Path) -> Path:
+    """The figure titled with the run's scenario and status, written to ``path`` and closed."""
+    fig.suptitle(_title(ds), fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
 
 
 def plot_wheels(ds: xr.Dataset, out: Path) -> Path:
@@ -58,12 +62,7 @@ def plot_wheels(ds: xr.Dataset, out: Path) -> Path:
     ax1.legend(ncol=5, fontsize=8)
     ax1.grid(alpha=0.3)
     ax2.grid(alpha=0.3)
-    fig.suptitle(_title(ds), fontsize=8)
-    fig.tight_layout()
-    p = out / "wheel_forces.png"
-    fig.savefig(p, dpi=110)
-    plt.close(fig)
-    return p
+    return _save(fig, ds, out / "wheel_forces.png")
 
 
 def plot_cars(ds: xr.Dataset, out: Path) -> Path:
@@ -81,12 +80,7 @@ def plot_cars(ds: xr.Dataset, out: Path) -> Path:
     ax2.set_ylabel("car-body lateral acc. (m/s²)")
     ax2.set_xlabel("time (s)")
     ax1.legend(ncol=3, fontsize=8, title=f"limit ±{CAR_BODY_LIMIT} m/s²", title_fontsize=8)
-    fig.suptitle(_title(ds), fontsize=8)
-    fig.tight_layout()
-    p = out / "car_body.png"
-    fig.savefig(p, dpi=110)
-    plt.close(fig)
-    return p
+    return _save(fig, ds, out / "car_body.png")
 
 
 def plot_all(ds: xr.Dataset, out: str | Path) -> list[Path]:
