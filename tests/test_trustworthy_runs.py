@@ -8,7 +8,6 @@ import os
 import signal
 import subprocess
 import sys
-import tempfile
 import time
 from pathlib import Path
 
@@ -30,16 +29,6 @@ def _scenario(tmp_path, fv=0.2, fail_at=None) -> Path:
     p = tmp_path / "small.toml"
     p.write_text(SMALL.format(fv=fv, params=params))
     return p
-
-
-@pytest.fixture
-def own_temp(tmp_path, monkeypatch):
-    """A temp folder of this test's own, for this process and its children."""
-    d = tmp_path / "tmp"
-    d.mkdir()
-    monkeypatch.setenv("TMPDIR", str(d))
-    monkeypatch.setattr(tempfile, "tempdir", str(d))
-    return d
 
 
 _HOLD = ("import sys, time; sys.path.insert(0, {root!r})\n"
@@ -74,7 +63,7 @@ def test_bad_output_folder_is_refused_before_the_run(tmp_path, capsys):
     assert time.process_time() - t0 < 5.0, "the crossing ran before the folder was checked"
 
 
-def test_unexpected_error_is_one_line_and_a_log_file(tmp_path, monkeypatch, capsys, own_temp):
+def test_unexpected_error_is_one_line_and_a_log_file(tmp_path, monkeypatch, capsys, own_tmpdir):
     def boom(args):
         raise RuntimeError("something internal")
     monkeypatch.setattr(cli, "_run", boom)
@@ -85,7 +74,7 @@ def test_unexpected_error_is_one_line_and_a_log_file(tmp_path, monkeypatch, caps
     err = capsys.readouterr().err.strip()
     assert err.count("\n") == 0 and "RuntimeError: something internal" in err and "Traceback" not in err, err
     log = Path(err.split("the traceback is in ")[1].split(";")[0])
-    assert log.is_file() and "Traceback" in log.read_text() and log.is_relative_to(own_temp)
+    assert log.is_file() and "Traceback" in log.read_text() and log.is_relative_to(own_tmpdir)
     with pytest.raises(RuntimeError):
         cli.main(["run", str(_scenario(tmp_path)), "--quiet", "--debug"])
 
@@ -117,7 +106,7 @@ def _wait_for(predicate, timeout: float, what: str):
 
 @pytest.mark.fmu
 @pytest.mark.parametrize("signals", [1, 2], ids=["one signal", "two signals"])
-def test_sigint_stops_the_run_keeps_results_and_frees_the_fmus(fmus, tmp_path, own_temp, signals):
+def test_sigint_stops_the_run_keeps_results_and_frees_the_fmus(fmus, tmp_path, own_tmpdir, signals):
     """SIGINT during the steps: exit 130, no traceback; with one signal the results so far are
     written with the interrupted status; either way no extracted FMU is left in the temp folder."""
     out = tmp_path / "out"
@@ -125,7 +114,7 @@ def test_sigint_stops_the_run_keeps_results_and_frees_the_fmus(fmus, tmp_path, o
                              "--out", str(out), "--quiet", "--no-plots"], cwd=ROOT,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
-        _wait_for(lambda: len(list(own_temp.glob("*/modelDescription.xml"))) == 2, 60, "both FMUs extracted")
+        _wait_for(lambda: len(list(own_tmpdir.glob("*/modelDescription.xml"))) == 2, 60, "both FMUs extracted")
         time.sleep(1.5)                        # into the time loop (the static start is well under 1 s)
         for _ in range(signals):
             proc.send_signal(signal.SIGINT)
@@ -139,11 +128,11 @@ def test_sigint_stops_the_run_keeps_results_and_frees_the_fmus(fmus, tmp_path, o
         ds = xr.load_dataset(out / "results.nc")
         assert ds.attrs["status"].startswith("failed: interrupted (SIGINT) at t = "), ds.attrs["status"]
         assert ds.attrs["steps_done"] > 0 and ds.sizes["time"] > 1
-    assert list(own_temp.glob("*/modelDescription.xml")) == []
+    assert list(own_tmpdir.glob("*/modelDescription.xml")) == []
 
 
 @pytest.mark.fmu
-def test_fault_at_random_steps_always_leaves_readable_results(fmus, tmp_path, own_temp):
+def test_fault_at_random_steps_always_leaves_readable_results(fmus, tmp_path, own_tmpdir):
     """An FMU that raises at a random step (5 draws): each run ends with a readable results.nc,
     the failed status naming the FMU call, exit status 1, and no temp folder."""
     rng = np.random.default_rng(18)
@@ -154,7 +143,7 @@ def test_fault_at_random_steps_always_leaves_readable_results(fmus, tmp_path, ow
         assert code == cli.EXIT_FAILED, (t_fail, code)
         ds = xr.load_dataset(out / "results.nc")
         assert ds.attrs["status"].startswith("failed: ") and "fmi2DoStep" in ds.attrs["status"], ds.attrs
-        assert list(own_temp.iterdir()) == [], list(own_temp.iterdir())
+        assert list(own_tmpdir.iterdir()) == [], list(own_tmpdir.iterdir())
 
 
 def test_workers_are_checked_before_anything_runs(tmp_path, capsys):

@@ -5,12 +5,11 @@ point at a fresh folder that must be empty afterwards)."""
 import os
 import subprocess
 import sys
-import tempfile
 import zipfile
 
 import pytest
 
-from master.errors import FMUCallError, TtbiError
+from master.errors import TtbiError
 from master.fmi.contract import check_vehicle
 from master.fmi.instance import FmuInstance
 from master.fmi.validate import exit_code, report_lines, validate
@@ -19,15 +18,11 @@ BINARY = "binaries/linux64/TtbiVehicle.so"
 
 
 @pytest.fixture
-def tmp(tmp_path, monkeypatch):
-    """A fresh temporary directory for this test's parent and child processes; it must be
-    empty when the test ends."""
-    d = tmp_path / "tmp"
-    d.mkdir()
-    monkeypatch.setenv("TMPDIR", str(d))
-    monkeypatch.setattr(tempfile, "tempdir", str(d))
-    yield d
-    assert sorted(p.name for p in d.iterdir()) == []
+def tmp(own_tmpdir):
+    """The test's own temporary folder (conftest.own_tmpdir) for this process and its
+    children; it must be empty when the test ends."""
+    yield own_tmpdir
+    assert sorted(p.name for p in own_tmpdir.iterdir()) == []
 
 
 def _doctor(src, dst, edit):

@@ -258,11 +258,12 @@ def _check_statistic(scn: Scenario, statistic: str) -> None:
 def _centre_points(scn, pts, scns, folder, points, field, execution, values, failures) -> None:
     """The centre statistic: one crossing at xi = 0 per point, as the points of one study."""
     sw = scn.sweep
-    fmu_paths(scn)
     fn = functools.partial(_centre_crossing, scenarios=scns, dim=field.dim if field is not None else 0)
     kwargs = {"field": field} if field is not None else {}
-    if execution.workers != 0 or execution.scheduler:
-        kwargs["fmus"] = pack(scn)        # the points' FMUs are the scenario's (only x/curves vary)
+    if execution.in_process:
+        fmu_paths(scn)                    # built here, before the first point
+    else:
+        kwargs["fmus"] = pack(scn)        # built and shipped; the points' FMUs are the scenario's
     run_points(scn, points, folder, fn=fn, desc=f"{scn.run.name} sweep", execution=execution, fn_kwargs=kwargs)
     for i in range(len(pts)):
         p = sample_path(folder, i)

@@ -52,6 +52,11 @@ class Execution:
     retry_failed: bool = False
     progress: bool = True
 
+    @property
+    def in_process(self) -> bool:
+        """Serial in this process (no Dask): nothing needs to travel to other processes."""
+        return self.scheduler is None and self.workers == 0
+
     def __post_init__(self):
         if self.workers is not None and (isinstance(self.workers, bool) or not isinstance(self.workers, int)
                                          or self.workers < 0):
@@ -170,7 +175,7 @@ def run_points(scn: Scenario, points: np.ndarray, folder: Path, *, fn: Callable,
     t0 = _time.perf_counter()
     n_workers = 0
     try:
-        if todo and execution.scheduler is None and execution.workers == 0:
+        if todo and execution.in_process:
             _run_serial(fn, scn, points, todo, fn_kwargs, settle)
         elif todo:
             n_workers = _run_dask(fn, scn, points, todo, fn_kwargs, settle, execution, desc)

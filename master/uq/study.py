@@ -136,10 +136,10 @@ def run_study(scn: Scenario, method: str | None = None, *, samples: int | None =
     prepare_folder(folder, meta, points, resume)
     if "field" in fn_kwargs and not field_path.is_file():
         atomic_write(field_path, lambda f: pickle.dump(fn_kwargs["field"], f))
-    if fn is crossing:
-        fmu_paths(scn)   # build once here, not racing in the workers
-        if execution.workers != 0 or execution.scheduler:
-            fn_kwargs["fmus"] = pack(scn)    # workers need no shared file system (master.fmi.shipping)
+    if fn is crossing and execution.in_process:
+        fmu_paths(scn)   # build once here, before the first sample
+    elif fn is crossing:   # built here, not racing in the workers, and shipped: no shared file system
+        fn_kwargs["fmus"] = pack(scn)
     info = run_points(scn, points, folder, fn=fn, fn_kwargs=fn_kwargs, desc=f"{scn.run.name} {method}",
                       execution=execution)
     ds = combine(folder, points, des, meta)
