@@ -131,8 +131,9 @@ def _crossing(scn):
 def test_crossing_with_creep_raises_car_body_acceleration():
     """Sprung-mass ICE-3 at 200 km/h on bare girders: the 8 mm creep camber + 0.2 g residual
     deformation, applied as irregularity, raises the vertical car-body acceleration several
-    times over the smooth track (vertical only: this vehicle has no lateral DOF)."""
-    s = load_scenario(SCN)
+    times over the smooth track (vertical only: this vehicle has no lateral DOF, so the seismic
+    part comes from the cheap pier oscillators, not the minute-long nonlinear analysis)."""
+    s = load_scenario(SCN, ["deformation.seismic_model=pier_oscillator"])
     smooth = _crossing(_scn())
     deformed = _crossing(s)
     print(f"sprung_mass smooth {smooth}\nsprung_mass deformed {deformed}")

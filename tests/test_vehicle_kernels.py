@@ -1,10 +1,12 @@
 """The numba kernels of the 3D vehicle step (vehicle_fmu.ice3.kernels, issue 23).
 
-They must give the numpy step's numbers bit for bit (kernels.py docstring: same operation
-order, the same BLAS calls), fall back to numpy where they do not apply, and keep numba's
+They must give the numpy step's numbers (kernels.py docstring: same operation order, the same
+BLAS calls; bit for bit where numpy's cbrt, sin, cos, hypot are the C library's, to round-off
+on CPUs with AVX-512), fall back to numpy where they do not apply, and keep numba's
 compiled code on disk across FMU extractions (vehicle_fmu.jit: the kernel module is imported
 from a copy named by its content, so a new extraction folder finds the cache again).
 """
+import math
 import os
 import shutil
 import subprocess
@@ -52,8 +54,23 @@ CASES = {
 }
 
 
+# Allowed difference of a trajectory, relative to each column's largest |value|: the kernels
+# and numpy differ only in the last ulps of cbrt/sin/cos/hypot (AVX-512 numpy), which 120
+# steps with a contact loss carry to at most 4e-11 (measured 2026-12-25); a kernel computing
+# anything else is off by far more than 1e-9.
+RTOL = 1e-9
+
+
+def _simd_transcendentals() -> bool:
+    """True when numpy runs its own AVX-512 routines for cbrt/sin/cos (then not bit for bit)."""
+    x = np.linspace(0.1, 50.0, 4099)
+    return not all(np.array_equal(f(x), np.array([g(v) for v in x]))
+                   for f, g in ((np.cbrt, lambda v: math.cbrt(v)), (np.sin, math.sin),
+                                (np.cos, math.cos)))
+
+
 @pytest.mark.parametrize("case", CASES)
-def test_kernels_reproduce_the_numpy_step_bit_for_bit(case, monkeypatch):
+def test_kernels_reproduce_the_numpy_step(case, monkeypatch):
     runs, losses = {}, {}
     for flag in ("0", "1"):
         monkeypatch.setenv(jit.DISABLE_ENV, flag)
@@ -64,8 +81,13 @@ def test_kernels_reproduce_the_numpy_step_bit_for_bit(case, monkeypatch):
         losses[flag] = (m.contact_loss_count, m.unconverged_steps)
     assert losses["0"][0] > 0, "the rail drop should lift a wheel (the lost-contact path)"
     assert losses["0"] == losses["1"]
-    bad = np.argwhere(runs["0"] != runs["1"])
-    assert bad.size == 0, f"{case}: first difference at step {bad[0][0]}, column {bad[0][1]}"
+    if not _simd_transcendentals():          # numpy and numba both call the C library
+        bad = np.argwhere(runs["0"] != runs["1"])
+        assert bad.size == 0, f"{case}: first difference at step {bad[0][0]}, column {bad[0][1]}"
+    scale = np.max(np.abs(runs["0"]), axis=0)
+    err = np.max(np.abs(runs["1"] - runs["0"]), axis=0)
+    worst = int(np.argmax(err - RTOL * scale))
+    assert np.all(err <= RTOL * scale), (case, worst, err[worst], scale[worst])
 
 
 def test_outside_the_kernels_the_numpy_step_runs(monkeypatch):

@@ -13,7 +13,8 @@ kernel source. The cache holds compiled code only, no results (numba checks the 
 hash and its own version itself).
 
 Without numba (not installed, ``TTBI_NUMBA=0``, or a kernel that fails to compile) the models
-run their numpy code; the kernels give the same numbers bit for bit
+run their numpy code; the kernels give the same numbers, bit for bit where numpy's cbrt, sin,
+cos, hypot are the C library's (CPUs without AVX-512) and to round-off otherwise
 (``vehicle_fmu/ice3/kernels.py``), so results do not depend on it.
 """
 from __future__ import annotations

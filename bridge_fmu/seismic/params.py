@@ -43,6 +43,14 @@ def seismic_params(overrides: dict | None = None, **fields) -> "SeismicParams":
     bad = sorted(set(values) - names)
     if bad:
         raise ValueError(f"seismic parameters: unknown {bad}; expected some of {sorted(names)}")
+    types = {f.name: f.type for f in dataclasses.fields(SeismicParams)}
+    for k, v in values.items():   # a float field takes an int; nothing else converts
+        ok = (isinstance(v, types[k]) if types[k] is not float else
+              isinstance(v, (int, float)) and not isinstance(v, bool))
+        if not ok:
+            raise ValueError(f"seismic parameters: {k} = {v!r}: expected {types[k].__name__}")
+        if types[k] is float:
+            values[k] = float(v)
     out = SeismicParams(**values)
     if out.pier_hysteresis not in PIER_HYSTERESIS:
         raise ValueError(f"seismic parameters: pier.hysteresis = {out.pier_hysteresis!r}; "

@@ -17,7 +17,7 @@ import numpy as np
 import scipy.sparse
 
 from bridge_fmu.beam import beam_consistent_mass, beam_stiffness
-from bridge_fmu.slab.mesh import DOF, UY, UZ, SlabMesh
+from bridge_fmu.slab.mesh import DOF, UX, UY, UZ, SlabMesh
 from bridge_fmu.slab.params import SlabParams
 
 # reference frequency of the hysteretic layer dampers: c = loss_factor · k / ω_ref
@@ -333,13 +333,20 @@ class ReducedSystem:
 
 
 def constrain(mesh: SlabMesh, asm: Assembler) -> ReducedSystem:
-    """Step 3, constrain: the ground nodes and pier bases are fixed (all 6 DOFs)."""
+    """Step 3, constrain: the ground nodes and pier bases are fixed (all 6 DOFs); with
+    ``track.approach_full_length`` < inf also the rails' ux on the far approach
+    (``mesh.far_approach``): no wheel loads or reads it, no longitudinal wheel force is
+    modelled, and the rail is axially rigid against its fasteners there (E A / le = 2.5e9 N/m
+    against kx = 1.8e7 N/m per fastener), so ux only carries the rail-foot offset coupling of
+    the fasteners' kx to the bending rotation (tests/test_slab_approach.py)."""
     ndof_full = mesh.ndof_full
     fixed = np.zeros(ndof_full, dtype=bool)
     for gn in mesh.grounds:
         fixed[gn * DOF:(gn + 1) * DOF] = True
     for pb in mesh.piers[:, -1]:
         fixed[pb * DOF:(pb + 1) * DOF] = True
+    if mesh.far_approach is not None and mesh.far_approach.any():
+        fixed[mesh.rail[:, mesh.far_approach].ravel() * DOF + UX] = True
     fd = np.flatnonzero(~fixed)
     n = fd.size
     red = np.full(ndof_full, n, dtype=np.intp)

@@ -31,7 +31,9 @@ class SlabMesh:
     (n_piers = n_spans − 1, or 0 without piers); grounds (n_spans + 1,): one rigid node per
     support line. node_layer (n_nodes,) layer tag, node_x (n_nodes,) x (m). support_nodes,
     support_base_nodes: lists of n_spans + 1 node ids (pier top or ground; pier base or
-    ground). layer_z: z (m) of each layer axis above the girder axis.
+    ground). layer_z: z (m) of each layer axis above the girder axis. far_approach
+    (n_grid + 1,) bool: the grid nodes farther than ``track.approach_full_length`` from the
+    nearer abutment, whose rail ux is fixed (``far_approach_grid``; None or all False: none).
     """
 
     element_length: float      # m
@@ -52,6 +54,7 @@ class SlabMesh:
     support_nodes: list
     support_base_nodes: list
     layer_z: dict
+    far_approach: np.ndarray | None = None   # (n_grid + 1,) bool, see the class docstring
 
     @property
     def n_nodes(self) -> int:
@@ -120,6 +123,15 @@ def layer_heights(p: SlabParams) -> dict[str, float]:
             "rail": z_slab_top + p.rail_axis_height}
 
 
+def far_approach_grid(n_grid: int, g_b0: int, g_b1: int, le: float,
+                      full_length: float) -> np.ndarray:
+    """(n_grid + 1,) bool: the grid nodes of the approaches farther than ``full_length`` (m)
+    from the nearer abutment (grid indices g_b0, g_b1; element length le, m); none for inf."""
+    g = np.arange(n_grid + 1)
+    dist = np.maximum(g_b0 - g, g - g_b1) * le          # m, > 0 on the approaches only
+    return dist > full_length + 1e-9 * le
+
+
 def build_mesh(p: SlabParams) -> SlabMesh:
     """Step 1, nodes: every node of the model on the uniform grid, sorted for a narrow band."""
     le = p.element_length
@@ -143,8 +155,11 @@ def build_mesh(p: SlabParams) -> SlabMesh:
         support_base_nodes.append(int(piers[s - 1, -1] if pier else grounds[s]))
     return SlabMesh(le, na, ne, n_grid, na, na + p.n_spans * ne, has_piers, rail, slab, base,
                     girder, piers, grounds, node_layer, node_x, support_nodes,
-                    support_base_nodes, layer_heights(p))
+                    support_base_nodes, layer_heights(p),
+                    far_approach_grid(n_grid, na, na + p.n_spans * ne, le,
+                                      p.approach_full_length))
 
 
 __all__ = ["BASE", "DOF", "GIRDER", "GROUND", "LAYER_NAMES", "PIER", "RAIL_L", "RAIL_R", "RX",
-           "RY", "RZ", "SLAB", "SlabMesh", "UX", "UY", "UZ", "build_mesh", "layer_heights"]
+           "RY", "RZ", "SLAB", "SlabMesh", "UX", "UY", "UZ", "build_mesh", "far_approach_grid",
+           "layer_heights"]

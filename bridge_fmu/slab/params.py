@@ -72,6 +72,7 @@ class SlabParams:
     subdivisions: int = _f("track", "subdivisions")
     rail_half_distance: float = _f("track", "rail_half_distance")
     track_eccentricity: float = _f("track", "eccentricity")     # m, + = the track at y > 0
+    approach_full_length: float = _f("track", "approach_full_length")   # m (inf: no reduction)
     # rail
     rail_E: float = _f("rail", "E")
     rail_nu: float = _f("rail", "nu")
@@ -255,6 +256,15 @@ class SlabParams:
                 if not isinstance(val, (bool, np.bool_)):
                     out.append(f"deck_second_track ([deck] second_track): expected true or "
                                f"false, got {val!r}")
+                continue
+            if f.name == "approach_full_length":                     # +inf allowed
+                try:
+                    ok = float(val) >= 0.0 and not isinstance(val, bool)
+                except (TypeError, ValueError):
+                    ok = False
+                if not ok:
+                    out.append(f"approach_full_length ([track] approach_full_length): expected "
+                               f"a length >= 0 m or inf, got {val!r}")
                 continue
             if f.name in ("n_spans", "subdivisions", "pier_elements"):
                 if isinstance(val, bool) or not isinstance(val, (int, np.integer)) or val < 1:

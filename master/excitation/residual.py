@@ -1,7 +1,8 @@
 """Residual rail deformation of the main shock from the nonlinear bridge analysis (issue 20).
 
 The scenario's [deformation] keys (``record`` elcentro/synthetic, ``pga_g``, ``seed``) give one
-ground motion, applied uniformly at every support in y: El Centro 1940 N–S scaled to the PGA
+ground motion, applied uniformly at every support in y (or delayed support by support with
+``wave_speed``; ``n_motions`` > 1: the median member of a synthetic ensemble): El Centro 1940 N–S scaled to the PGA
 (``master.excitation.seismic.load_elcentro``) or the first seeded Kanai–Tajimi/Clough–Penzien
 sample of ``SeedSequence(seed)`` (``SyntheticMotion``; the pier-oscillator model gives every pier
 its own sample, a uniform excitation needs one). ``bridge_fmu.seismic.residual_rails`` runs the
@@ -31,12 +32,14 @@ _MEMO: dict = {}
 COLUMNS = ("y_left", "z_left", "y_right", "z_right")
 
 
-def ground_motion(record: str, pga_g: float, seed: int = 1) -> GroundMotion:
-    """The uniform main-shock motion (m/s²) of [deformation] record / pga_g / seed."""
+def ground_motion(record: str, pga_g: float, seed: int = 1, member: int = 0) -> GroundMotion:
+    """The uniform main-shock motion (m/s²) of [deformation] record / pga_g / seed; ``member``
+    k of a synthetic ensemble is the k-th child of ``SeedSequence(seed)`` (member 0 is the
+    single motion of n_motions = 1)."""
     if record == "elcentro":
         return load_elcentro(pga_g)
     if record == "synthetic":
-        ss = np.random.SeedSequence(seed).spawn(1)[0]
+        ss = np.random.SeedSequence(seed).spawn(member + 1)[member]
         return SyntheticMotion().sample(np.random.default_rng(ss), pga_g)
     raise ValueError(f"record {record!r}: expected 'elcentro' or 'synthetic'")
 
@@ -125,19 +128,46 @@ def nodal_residual(params, gm: GroundMotion, pga_g: float, sp: SeismicParams | N
     return hit
 
 
+def _max_abs_y(nodes: dict) -> float:
+    return float(max(np.abs(nodes["y_left"]).max(), np.abs(nodes["y_right"]).max()))
+
+
+def median_member(params, record: str, pga_g: float, seed: int, n_motions: int,
+                  sp: SeismicParams | None = None, wave_speed: float = 0.0):
+    """(rail nodes, summary) of the median member of an ensemble of ``n_motions`` seeded
+    synthetic motions: the member whose largest residual |y| of the rails is the median (the
+    lower one for an even count). One record's residual is the net of many slips and is not
+    monotone in PGA (docs/seismic.md); the median member is the ensemble's representative
+    residual shape, as records are chosen for the median in performance-based earthquake
+    engineering (e.g. FEMA P-58-1, 2012, §5.2.3 and Appendix E). Every member is cached."""
+    runs = [nodal_residual(params, ground_motion(record, pga_g, seed, k), pga_g, sp, wave_speed)
+            for k in range(n_motions)]
+    peaks = np.array([_max_abs_y(nodes) for nodes, _ in runs])
+    pick = int(np.argsort(peaks, kind="stable")[(n_motions - 1) // 2])
+    nodes, summary = runs[pick]
+    summary = dict(summary) | {"ensemble": {"n_motions": n_motions, "member": pick,
+                                            "max_abs_y": peaks.tolist()}}
+    return nodes, summary
+
+
 def nonlinear_residual(params, record: str, pga_g: float, seed: int, x_grid,
-                       sp: SeismicParams | None = None, wave_speed: float = 0.0) -> dict:
+                       sp: SeismicParams | None = None, wave_speed: float = 0.0,
+                       n_motions: int = 1) -> dict:
     """The rails' residual on x_grid (m): dict of x, y_left, z_left, y_right, z_right (m) and
     the analysis ``summary`` (parts that slipped/yielded, energy error, CPU time); uniform
-    input, or wave passage at ``wave_speed`` (m/s, ≠ 0)."""
+    input, or wave passage at ``wave_speed`` (m/s, ≠ 0); ``n_motions`` > 1 (synthetic): the
+    median member of that ensemble (:func:`median_member`)."""
     x_grid = np.asarray(x_grid, dtype=float)
     out = {"x": x_grid}
     if not pga_g:
         out.update({c: np.zeros(x_grid.size) for c in COLUMNS})
         out["summary"] = {"pga_g": 0.0, "groups": []}
         return out
-    nodes, summary = nodal_residual(params, ground_motion(record, pga_g, seed), pga_g, sp,
-                                    wave_speed)
+    if n_motions > 1:
+        nodes, summary = median_member(params, record, pga_g, seed, n_motions, sp, wave_speed)
+    else:
+        nodes, summary = nodal_residual(params, ground_motion(record, pga_g, seed), pga_g, sp,
+                                        wave_speed)
     for side in ("left", "right"):
         out[f"y_{side}"] = hermite_on_grid(nodes["x"], nodes[f"y_{side}"], nodes[f"th_{side}"],
                                            x_grid)
@@ -146,5 +176,5 @@ def nonlinear_residual(params, record: str, pga_g: float, seed: int, x_grid,
     return out
 
 
-__all__ = ["COLUMNS", "cache_dir", "ground_motion", "nodal_residual", "nonlinear_residual",
+__all__ = ["COLUMNS", "cache_dir", "ground_motion", "median_member", "nodal_residual", "nonlinear_residual",
            "remember", "summary_of", "support_input"]

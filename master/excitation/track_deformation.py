@@ -8,9 +8,10 @@ pier-top displacements (``master.excitation.seismic``: ``pga_g`` with ``record``
 the scenario's [irregularity] profile by ``add_deformation`` (called from
 ``master.excitation.composite.make_profile``). The deformation is computed once per scenario and grid and cached.
 
-With ``seismic_model = "nonlinear"`` the seismic part is instead the rails' residual
-of the nonlinear bridge analysis (``master.excitation.residual``, ``bridge_fmu.seismic``), added on
-the same grid; the pier-oscillator path (``seismic_model = "pier_oscillator"``, the default) is unchanged.
+With ``seismic_model = "nonlinear"`` (the default) the seismic part is the rails' residual of the
+nonlinear bridge analysis (``master.excitation.residual``, ``bridge_fmu.seismic``; its parameters
+``master.scenario.resolve.seismic_params_of``), added on the same grid; with ``seismic_model =
+"pier_oscillator"`` it is the pier-top residuals of the pier oscillators, mapped as above.
 
 The mapping uses the slab-track parameters of the scenario (``master.scenario.resolve.slab_params``)
 whatever the bridge FMU's ``track``: for ``track = "none"`` (bare girders) the rail deformation of
@@ -29,7 +30,7 @@ from bridge_fmu.mapping import rail_deformation
 from master.excitation.creep import GirderCreep
 from master.excitation.residual import nonlinear_residual
 from master.excitation.seismic import pier_residuals
-from master.scenario.resolve import slab_params
+from master.scenario.resolve import seismic_params_of, slab_params
 
 DX = 0.25          # m, grid of the deformation when the scenario has no irregularity grid
 _CACHE: dict = {}
@@ -95,7 +96,7 @@ def seismic_of(scn: Scenario, params=None):
         return offs, None
     res = pier_residuals(params if params is not None else slab_params(scn), d.pga_g, record=d.record,
                          seed=d.seed, n_motions=d.n_motions, strength_cov=d.strength_cov)
-    offs[1:-1, 0] = res.residual
+    offs[1:-1, 0] = d.seismic_scale * res.residual
     return offs, res
 
 
@@ -119,9 +120,10 @@ def rail_deformation_for(scn: Scenario, x_grid=None, *, camber=None, pier_offset
                          bearing_offsets=bear, camber_shape=scn.deformation.camber_shape)
     if pier_offsets is None and uses_nonlinear(scn):
         d = scn.deformation
-        nl = nonlinear_residual(params, d.record, d.pga_g, d.seed, r["x"])
+        nl = nonlinear_residual(params, d.record, d.pga_g, d.seed, r["x"], seismic_params_of(d),
+                                d.wave_speed, d.n_motions)
         for c in ("y_left", "z_left", "y_right", "z_right"):
-            r[c] = r[c] + nl[c]
+            r[c] = r[c] + d.seismic_scale * nl[c]
         r["seismic_summary"] = nl["summary"]
     return r
 

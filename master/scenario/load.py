@@ -11,7 +11,7 @@ from dataclasses import fields, replace
 from pathlib import Path
 
 from master.errors import ScenarioError
-from master.scenario.resolve import bridge_fmu_defaults
+from master.scenario.resolve import bridge_fmu_defaults, seismic_params_of
 from master.scenario.spec import (SWEEP_SECTIONS, AftershockSpec, BridgeSpec, DeformationSpec,
                                   IrregularitySpec, RunSpec, Scenario, StudySpec, SweepSpec,
                                   VehicleSpec)
@@ -411,7 +411,26 @@ def _check_deformation(d: DeformationSpec, bridge: BridgeSpec, problems: list, w
     path = _resolve(base, d.pier_offsets_file)
     if path and not Path(path).is_file():
         problems.append(f"{sec} pier_offsets_file = {path!r}: file not found")
-    return _replace(d, pier_offsets_file=path)
+    nonlinear = d.seismic_model == "nonlinear" and d.pga_g and not (d.pier_offsets or path)
+    if nonlinear and d.n_motions > 1 and d.record != "synthetic":
+        problems.append(f"{sec} n_motions = {d.n_motions} with seismic_model = 'nonlinear' is an "
+                        f"ensemble of synthetic motions: needs record = 'synthetic', not {d.record!r}")
+    if not math.isfinite(d.wave_speed) or 0 < abs(d.wave_speed) < 50:
+        problems.append(f"{sec} wave_speed = {d.wave_speed}: expected 0 (uniform) or |c| >= 50 m/s")
+    if not (math.isfinite(d.seismic_scale) and d.seismic_scale >= 0):
+        problems.append(f"{sec} seismic_scale = {d.seismic_scale}: expected a finite factor >= 0")
+    if d.wave_speed and d.seismic_model != "nonlinear":
+        problems.append(f"{sec} wave_speed needs seismic_model = 'nonlinear'")
+    sp_path = _resolve(base, d.seismic_params_file)
+    if sp_path:
+        if not Path(sp_path).is_file():
+            problems.append(f"{sec} seismic_params_file = {sp_path!r}: file not found")
+        else:
+            try:
+                seismic_params_of(replace(d, seismic_params_file=sp_path))
+            except (ScenarioError, ValueError) as exc:
+                problems.append(f"{sec} seismic_params_file = {sp_path!r}: {exc}")
+    return _replace(d, pier_offsets_file=path, seismic_params_file=sp_path)
 
 
 def _finite(v) -> bool:

@@ -26,9 +26,10 @@ from pathlib import Path
 from fmpy import read_model_description
 
 from bridge_fmu.girder import GirderParams
+from bridge_fmu.seismic.params import SeismicParams, seismic_params
 from bridge_fmu.slab import SlabParams
 from master.errors import ScenarioError
-from master.scenario.spec import BridgeSpec, Scenario
+from master.scenario.spec import BridgeSpec, DeformationSpec, Scenario
 
 log = logging.getLogger(__name__)
 
@@ -137,3 +138,10 @@ def slab_params(scn: Scenario) -> SlabParams:
     (bridge_fmu/slab_params.toml) < scenario keys < the bridge config file."""
     return SlabParams.resolve(_model_parameters(scn), read_config(scn.bridge.config),
                               source=f"bridge config {scn.bridge.config}")
+
+
+def seismic_params_of(d: DeformationSpec) -> SeismicParams:
+    """The nonlinear seismic analysis' parameters of [deformation]: the defaults
+    (bridge_fmu/seismic_params.toml) < ``seismic_params_file`` < ``pier_hysteresis``."""
+    extra = {"pier_hysteresis": d.pier_hysteresis} if d.pier_hysteresis else {}
+    return seismic_params(read_config(d.seismic_params_file), **extra)

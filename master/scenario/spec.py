@@ -299,17 +299,33 @@ class DeformationSpec:
             "strengths scattered) or seeded Kanai–Tajimi/Clough–Penzien motions (one per pier) "
             "(master/excitation/seismic.py)")
     seismic_model: str = key(
-        "pier_oscillator", values=SEISMIC_MODELS,
-        doc="residual rail deformation of the main shock: `nonlinear` (new, transverse only, "
-            "about 90 s per analysis, cached; not yet the default: issue 20) = time history of the "
-            "transverse slab-track bridge model with sliding/yielding bearings, shear keys, "
-            "sliding layer, stoppers, fasteners and piers (bridge_fmu/seismic, parameters and "
-            "sources in bridge_fmu/seismic_params.toml; master/excitation/residual.py); "
-            "`pier_oscillator` = bilinear pier SDOFs mapped to the rails "
-            "(master/excitation/seismic.py)")
+        "nonlinear", values=SEISMIC_MODELS,
+        doc="residual rail deformation of the main shock: `nonlinear` (the default) = time history of the slab-track bridge with sliding/yielding bearings, shear "
+            "keys, sliding layer, stoppers, fasteners and piers, lateral with roll; the rails' "
+            "residual y straight from it (bridge_fmu/seismic, parameters and sources in "
+            "bridge_fmu/seismic_params.toml; master/excitation/residual.py; about 1 CPU min per "
+            "analysis, cached per bridge, motion and PGA; docs/seismic.md); `pier_oscillator` = "
+            "bilinear pier SDOFs mapped to the rails (master/excitation/seismic.py)")
+    wave_speed: float = key(
+        0.0, unit="m/s",
+        doc="nonlinear model: apparent speed of the main shock along the bridge (wave passage: "
+            "each support line gets the motion delayed by its distance / speed, from the first "
+            "abutment if > 0, from the last if < 0); 0 = the same motion at every support")
+    pier_hysteresis: str = key(
+        "", values=("", "bilinear", "takeda"),
+        doc="nonlinear model: pier hysteresis, `bilinear` (kinematic hardening) or `takeda` "
+            "(degrading unloading stiffness); \"\" = the parameter file's (bilinear)")
+    seismic_params_file: str = key(
+        "", doc="nonlinear model: TOML with tables as bridge_fmu/seismic_params.toml whose values "
+                "replace its defaults (e.g. `[bearing] mu = 0.03`)")
+    seismic_scale: float = key(
+        1.0, doc="factor on the seismic residual rail deformation (either model), for what-if "
+                 "studies of a larger or smaller residual than the analysis gives; 1 = as computed")
     seed: int = key(1, doc="synthetic motions / pier strength scatter")
     n_motions: int = key(
-        1, doc="synthetic motions per pier (statistics); the track uses the first")
+        1, doc="synthetic motions: pier oscillator = motions per pier (statistics), the track "
+               "uses the first; nonlinear = an ensemble of n_motions seeded motions whose median "
+               "member (by the largest residual |y| of the rails) is the track's residual")
     strength_cov: float = key(0.1, doc="elcentro: c.o.v. of the piers' yield strength scatter")
     pier_offsets: list = key(default_factory=list, unit="m",
                              doc="lateral residual displacement of each pier top, given directly")

@@ -1,7 +1,8 @@
 """``residual_report``: the paper's Fig. 4 from the nonlinear seismic analysis (issue 20).
 
 For each PGA: one main-shock analysis of the transverse slab-track bridge (``bridge_fmu.seismic``,
-motion from the scenario's [deformation] record/seed, ``master.excitation.residual``), with the
+motion from the scenario's [deformation] record/seed, wave_speed and parameters, the median member
+of an ensemble with n_motions > 1, as the crossings use: ``master.excitation.residual``), with the
 element histories kept for the hysteresis loops (the result also fills the residual cache the
 crossings use), and one of the vertical and of the longitudinal planar model
 (``residual_planar``: the same record, × ``analysis.vertical_ratio`` vertically). Writes
@@ -20,9 +21,9 @@ from pathlib import Path
 
 import numpy as np
 
-from bridge_fmu.seismic import rail_shape, residual_planar, residual_rails, seismic_params
-from master.excitation.residual import ground_motion, remember
-from master.scenario.resolve import slab_params
+from bridge_fmu.seismic import rail_shape, residual_planar, residual_rails
+from master.excitation.residual import ground_motion, median_member, remember, support_input
+from master.scenario.resolve import seismic_params_of, slab_params
 from master.scenario.spec import Scenario
 
 DX = 0.25
@@ -38,12 +39,21 @@ def _pyplot():
 
 
 def _analyses(scn: Scenario, pgas, record_every: int):
-    params, sp, d = slab_params(scn), seismic_params(), scn.deformation
+    params, d = slab_params(scn), scn.deformation
+    sp = seismic_params_of(d)
     out = []
     for pga in pgas:
-        gm = ground_motion(d.record, pga, d.seed)
-        res = residual_rails(params, sp, gm.acc, gm.dt, record_every=record_every)
-        remember(params, gm, pga, res, sp)
+        member = 0
+        if d.n_motions > 1:      # the crossings' median member (every member cached)
+            member = median_member(params, d.record, pga, d.seed, d.n_motions, sp,
+                                   d.wave_speed)[1]["ensemble"]["member"]
+        gm = ground_motion(d.record, pga, d.seed, member)
+        multi = support_input(params, gm, d.wave_speed)
+        res = (residual_rails(params, sp, gm.acc, gm.dt, record_every=record_every) if multi is None
+               else residual_rails(params, sp, None, gm.dt, record_every=record_every,
+                                   support_acc=multi[0], delays=multi[1]))
+        remember(params, gm, pga, res, sp, d.wave_speed)
+        # the planar models take a uniform input (wave passage is modelled transversely only)
         planar = {c: residual_planar(params, sp, gm.acc, gm.dt, c) for c in ("x", "z")}
         out.append((pga, res, planar))
     return params, out

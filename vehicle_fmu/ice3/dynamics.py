@@ -58,7 +58,7 @@ class Ice3Train3D(LinearStability, VehicleModel):
     yaw-damper forces (N) and ``Bd`` (n_cars, 4, 31) their elongation rows; ``iterations`` of the
     last step; ``contact_lost`` (n_wheels,) bool; ``contact_loss_count``; ``unconverged_steps``;
     ``kernel``: the path ``step`` takes, "numba" (the compiled kernels of
-    :mod:`vehicle_fmu.ice3.kernels`, same numbers bit for bit) or "numpy (<why>)".
+    :mod:`vehicle_fmu.ice3.kernels`, the same numbers to round-off) or "numpy (<why>)".
     """
 
     _state_names = ("q", "v", "a", "N", "QP", "dPP", "H", "car_ay_front", "car_ay_rear",
@@ -402,7 +402,7 @@ class Ice3Train3D(LinearStability, VehicleModel):
         self._J = np.concatenate((self.Jq, self.Jv, self.Jr), axis=2)  # (nc, 16, 64)
         self._dR = np.empty((nc, 16))
         # the same step compiled (numba, vehicle_fmu.ice3.fast), if available and verified
-        # on a trial step to give these numbers bit for bit; else None (self.kernel says why)
+        # on a trial step to give these numbers (fast.TRIAL_RTOL); else None (self.kernel says why)
         fast_step(self)
 
     def step(self, t, h, inputs):

@@ -5,9 +5,9 @@
 geometry the whole step is one compiled call (predictor, plain iterations, corrector,
 outputs); with a profile geometry the Anderson iteration stays the model's Python loop
 (``_iterate_anderson``) around the compiled remainder. :func:`fast_step` builds one, checks
-on a trial step that it reproduces the numpy step bit for bit, and returns None (with the
-reason in ``model.kernel``) when numba is off or missing, the model is outside the kernels'
-scope (Polach, two-point contact, another geometry) or the trial step differs.
+on a trial step that it reproduces the numpy step (to :data:`TRIAL_RTOL`), and returns None
+(with the reason in ``model.kernel``) when numba is off or missing, the model is outside the
+kernels' scope (Polach, two-point contact, another geometry) or the trial step differs.
 """
 from __future__ import annotations
 
@@ -27,6 +27,13 @@ KERNELS = str(Path(__file__).with_name("kernels.py"))
 # instance, while the imported package serves the FMU's later instances: vehicle_fmu.jit)
 KERNEL_SOURCE = Path(KERNELS).read_bytes()
 _CREEP = {"shen_hedrick_elkins": 0, "kalker_linear": 1}   # kernels.CREEP_SHE, CREEP_LINEAR
+# The trial step's allowed difference, relative to each state array's largest entry. The
+# kernels repeat the numpy code's operations in its order, so +, *, /, sqrt agree bit for bit;
+# numba calls the C library's cbrt, sin, cos, hypot where numpy, on a CPU with AVX-512, runs
+# its own SIMD versions of them (SVML), which differ by a few ulp. One step then differs by a
+# few 1e-16 of the state's scale (0 on CPUs without AVX-512, where numpy also calls the C
+# library); a kernel that computes something else differs by far more than 1e-12.
+TRIAL_RTOL = 1e-12
 
 
 def unsupported(model) -> str | None:
@@ -127,6 +134,20 @@ def _trial(model, step) -> tuple:
     return after
 
 
+def _agree(ref, got) -> bool:
+    """Equal, or float arrays within TRIAL_RTOL of ``ref``'s largest |entry| (NaN where NaN)."""
+    ref, got = np.asarray(ref), np.asarray(got)
+    if ref.shape != got.shape:
+        return False
+    if np.array_equal(ref, got, equal_nan=ref.dtype.kind == "f"):
+        return True
+    if ref.dtype.kind != "f" or not np.array_equal(np.isnan(ref), np.isnan(got)):
+        return False
+    ok = ~np.isnan(ref)
+    scale = np.max(np.abs(ref[ok]), initial=0.0)
+    return bool(np.all(np.abs(ref[ok] - got[ok]) <= TRIAL_RTOL * scale))
+
+
 def fast_step(model) -> FastStep | None:
     """A verified :class:`FastStep` for ``model`` (after ``prepare``), or None; sets
     ``model.kernel`` to "numba" or "numpy (<reason>)"."""
@@ -142,7 +163,7 @@ def fast_step(model) -> FastStep | None:
             ref = _trial(model, model.step)
             model._fast = fast
             got = _trial(model, model.step)
-            bad = [k for k in ref if not np.array_equal(ref[k], got[k])]
+            bad = [k for k in ref if not _agree(ref[k], got[k])]
             if bad:
                 reason, fast = f"the numba step differs from the numpy step in {bad[:4]}", None
         except Exception as exc:  # noqa: BLE001 - a numba that cannot compile the kernels

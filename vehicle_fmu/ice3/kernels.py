@@ -7,7 +7,11 @@ path's numbers BIT FOR BIT: every elementwise expression keeps the numpy code's 
 order (``vehicle_fmu.contact``, ``vehicle_fmu.wheelrail_geometry``, ``dynamics``), the
 batched matrix-vector and the small matrix products go through ``np.dot`` (the same BLAS
 gemv/gemm calls numpy's ``matmul`` makes), and ``np.maximum``/``np.minimum`` are mirrored
-with their NaN propagation. ``tests/test_vehicle_kernels.py`` checks the equality.
+with their NaN propagation. One exception, outside our code: on a CPU with AVX-512 numpy
+computes cbrt, sin, cos and hypot with its own SIMD routines, numba with the C library's, a
+few ulp apart, so there the two paths agree to round-off (≤ 4e-11 of each quantity's scale
+after 120 steps with a contact loss, 2026-12-25, AMD EPYC with AVX-512) instead of bit for
+bit. ``tests/test_vehicle_kernels.py`` checks both.
 
 Scope (the rest stays on the numpy path): the equivalent (conical) geometry or a profile
 geometry with one contact per wheel (its ``evaluate_hot`` tables), Shen–Hedrick–Elkins or
