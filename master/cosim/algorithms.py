@@ -100,13 +100,23 @@ class WheelsetNewton:
     left to the quasi-Newton subspace). K comes from the vehicle by forward differences
     through its FMU (rollback; one side's wheels and one rail row at a time, so the
     left–right coupling of a wheelset is kept), refreshed every ``refresh`` macro steps: the
-    linearised Hertz stiffness changes slowly with the wheel load.
+    linearised Hertz stiffness changes slowly with the wheel load; in between, with
+    ``secant_update``, a Broyden update per wheel from each step's first update keeps it
+    current at no cost (8-car paper case: 2.79 → 2.59 sweeps per step alone).
+
+    What is left once K is exact (issue 23, measured by a finite-difference interface Jacobian
+    on coupling_slab): the Hertz curvature, |R₂| ≈ 350 m⁻¹ |R₁|² after one Newton step (the
+    first residual is 2–30 µm on the paper bridge, so 3 sweeps there even with the exact
+    Jacobian), and the bridge's coupling of the two wheelsets of a bogie (2.5 m: 2.5e-3 of the
+    own compliance within 1 ms, through rail and slab; the bogie frame adds 3e-5), |R₂| ≈
+    1.7e-3 |R₁|. ``FixedPoint`` removes both on the master's side (``inner``, ``cross``).
     """
 
     STEP = 1e-6          # m: forward-difference step of rail_y, rail_z (2/h that of the velocities)
 
-    def __init__(self, refresh: int = 20):
+    def __init__(self, refresh: int = 20, secant_update: bool = False):
         self.refresh = refresh
+        self.secant_update = secant_update
         self.evaluations = 0          # vehicle steps spent on K
         self.reset()
 
@@ -121,15 +131,10 @@ class WheelsetNewton:
         if self.K is not None and self._age < self.refresh:
             self._age += 1
             return
-        t, h, nw = ex.time(n), ex.h, r0.shape[1]
+        h, nw = ex.h, r0.shape[1]
 
         def forces(r):
-            ex.vehicle.set_state(state)
-            ex.rail = r
-            ex.to_vehicle(n + 1)
-            ex.vehicle.do_step(t, h)
-            self.evaluations += 1
-            return ex.vehicle.get_outputs()[0][1:3].copy()
+            return self.forces(ex, n, state, r)
 
         F0 = forces(r0)
         K = np.zeros((nw, 2, 8))
@@ -151,6 +156,54 @@ class WheelsetNewton:
                 self._dead.add(q)
         ex.vehicle.set_state(state)
         self.K, self._age = K, 1
+
+    def forces(self, ex: Exchange, n: int, state, r: np.ndarray) -> np.ndarray:
+        """The vehicle's end-of-step forces (Fy, Fz) (2, nw) (N) of step n from ``state`` with
+        the rail state r (4, nw); leaves the vehicle stepped (the caller restores it)."""
+        ex.vehicle.set_state(state)
+        ex.rail = r
+        ex.to_vehicle(n + 1)
+        ex.vehicle.do_step(ex.time(n), ex.h)
+        self.evaluations += 1
+        return ex.vehicle.get_outputs()[0][1:3].copy()
+
+    @staticmethod
+    def bridge_response(flex: np.ndarray, dF: np.ndarray) -> np.ndarray:
+        """Rail-state change (4, nw) for force changes dF (2, nw) from the per-wheelset
+        flexibility (16, nw): own wheel and the other wheel of its wheelset only."""
+        nw = dF.shape[1]
+        partner = np.minimum(np.arange(nw) ^ 1, nw - 1)
+        own = flex[:8].T.reshape(nw, 4, 2)
+        par = flex[8:].T.reshape(nw, 4, 2)
+        return (np.einsum("wij,jw->iw", own, dF) + np.einsum("wij,jw->iw", par, dF[:, partner]))
+
+    SECANT_MIN = 1e-7    # m: smallest rail-displacement change of a wheel that updates its K
+    #                      (100 x the 3D train's contact-iteration floor, ~1e-9 m)
+
+    def secant(self, r: list, F: list, h: float) -> None:
+        """Broyden rank-1 update of each wheel's K (nw, 2, 8) from this step's vehicle steps:
+        the rail states r_k (4, nw) handed to the vehicle and its forces F_k (2, nw), k in
+        order. Only wheels whose rail displacement moved more than ``SECANT_MIN`` (in practice
+        the first update of the step). The velocity columns are weighted by h/2 (their Newmark
+        scale against the displacements); dead columns stay zero."""
+        if self.K is None or not self.secant_update:
+            return
+        nw = self.K.shape[0]
+        partner = np.minimum(np.arange(nw) ^ 1, nw - 1)
+        w = np.array([1.0, 1.0, h / 2, h / 2])
+        w[list(self._dead)] = 0.0
+        w2 = np.concatenate([w, w]) ** 2
+        for k in range(len(r) - 1):
+            dr = r[k + 1] - r[k]
+            big = np.flatnonzero(np.abs(dr[:2]).max(axis=0) > self.SECANT_MIN)
+            if not big.size:
+                continue
+            s = np.concatenate([dr[:, big], dr[:, partner[big]]]).T     # (b, 8)
+            y = (F[k + 1][:, big] - F[k][:, big]).T                       # (b, 2)
+            Kb = self.K[big]
+            e = y - (Kb * s[:, None, :]).sum(axis=2)                      # secant misfit (b, 2)
+            sw = s * w2
+            self.K[big] = Kb + e[:, :, None] * (sw / (sw * s).sum(axis=1)[:, None])[:, None, :]
 
     def inverse(self, flex: np.ndarray):
         """x ↦ D x (x (4, nw)) from the bridge's flexibility (16, nw), or None without K."""
@@ -198,6 +251,13 @@ class FixedPoint:
       r + (W − V) α + D (R + V α), which is r̃ + W α for D = I. It does not change what
       the loop converges to, only how fast (8-car paper case, tol 1e-8 m: 5.8 → 3.05
       sweeps per step); a step whose residual grows tenfold drops the model.
+      ``jacobian = "flexibility"``: the wheelset Newton model (``WheelsetNewton``) from the
+      bridge's flexibility outputs; its first update is refined by ``inner`` vehicle-only
+      Newton iterations on the reduced residual (the bridge affine in the forces within a
+      step, the vehicle FMU's own nonlinear forces: no Hertz-curvature error) with the
+      neighbouring wheelsets' coupling learned from the sweeps (``cross``). 8-car paper case
+      without the random track, tol 1e-8 m: 2.79 → 2.01 sweeps per step (2 is the floor:
+      the second sweep is the first that can be checked; the first residual is ≥ 1 µm).
 
     Converged, it gives the monolithic solution of the same discretisation (DESIGN.md
     §7) whichever accelerator is used. ``iterations`` counts sweeps, ``rollbacks``
@@ -221,9 +281,15 @@ class FixedPoint:
         self._hist = []             # converged rail states r_n, r_{n-1}, ... (newest first)
         self.jacobian = jacobian    # IQN-ILS: model of the sweep's Jacobian outside the subspace
         self._sxy = self._sxx = self._dcache = None
-        self.newton = WheelsetNewton()   # jacobian = "flexibility"
+        self.newton = WheelsetNewton(secant_update=True)   # jacobian = "flexibility"
         self._flex = None                # the bridge's flexibility for this step, or None
         self._fallback_noted = False
+        # jacobian = "flexibility" (issue 23; measured on the 8-car paper case without the
+        # random track, tol 1e-8 m: 2.79 sweeps per step without these, 2.01 with them):
+        self.inner = 1          # vehicle-only Newton iterations refining the first update
+        self.cross = True       # learn the bridge's coupling of neighbouring wheelsets
+        self.subspace = True    # False: the Newton model's steps alone, no IQN-ILS (studies)
+        self._nb = self._cx = self._cx_sxy = self._cx_sxx = None
 
     # --- the per-wheel secant model (jacobian = "wheel") ----------------------------------
     FORGET = 0.8    # weight per macro step of older secant data: the model follows the wheels
@@ -273,6 +339,78 @@ class FixedPoint:
         D = self._dcache
         return lambda x: np.einsum("wij,jw->iw", D, x)
 
+    # --- the bridge's coupling between neighbouring wheelsets ("flexibility", inner > 0) ----
+    NEIGHBOUR = 3.5     # m: wheelsets closer than this share a learned compliance (the ICE-3
+    #                     bogie wheelbase is 2.5 m: -5.2e-12 m/N against 2.1e-9 m/N own on the
+    #                     slab track within 1 ms; 17.4 m away, 1e-17; measured, issue 23)
+
+    CROSS_FORGET = 0.8  # weight per macro step of older data of the learned compliance
+
+    def _neighbours(self, x: np.ndarray) -> np.ndarray:
+        """For each wheel, the same-side wheel of the nearest other wheelset within
+        ``NEIGHBOUR`` (m) of it, or -1; x (nw,) wheel positions (m)."""
+        nw = x.size
+        nb = np.full(nw, -1)
+        for i in range(nw):
+            j = np.flatnonzero((np.arange(nw) % 2 == i % 2) & (np.arange(nw) // 2 != i // 2))
+            if j.size:
+                k = j[np.argmin(np.abs(x[j] - x[i]))]
+                if abs(x[k] - x[i]) < self.NEIGHBOUR:
+                    nb[i] = k
+        return nb
+
+    def _learn_cross(self, rts: list, Fsw: list) -> None:
+        """Per wheel, least squares (forgetting ``CROSS_FORGET`` per step) of the part of the
+        bridge's response the per-wheelset flexibility misses, e = Δr̃ − C ΔF (4, nw; exact:
+        the bridge is affine in the forces within a step), on the force change ΔF (2,) of
+        its neighbour wheel (``_neighbours``), from the full sweeps of this step."""
+        nb = self._nb
+        if nb is None or len(rts) < 2 or not (nb >= 0).any():
+            return
+        dF = np.diff(np.array(Fsw), axis=0)                               # (k, 2, nw)
+        e = np.diff(np.array(rts), axis=0)                                # (k, 4, nw)
+        e -= np.array([WheelsetNewton.bridge_response(self._flex, d) for d in dF])
+        g = dF[:, :, np.maximum(nb, 0)] * (nb >= 0)                       # (k, 2, nw)
+        sxy = np.einsum("kiw,kjw->wij", e, g)                             # (nw, 4, 2)
+        sxx = np.einsum("kiw,kjw->wij", g, g)                             # (nw, 2, 2)
+        if self._cx_sxx is None or self._cx_sxx.shape != sxx.shape:
+            self._cx_sxy, self._cx_sxx = sxy, sxx
+        else:
+            self._cx_sxy = self.CROSS_FORGET * self._cx_sxy + sxy
+            self._cx_sxx = self.CROSS_FORGET * self._cx_sxx + sxx
+        a, b, c = self._cx_sxx[:, 0, 0], self._cx_sxx[:, 0, 1], self._cx_sxx[:, 1, 1]
+        # a small ridge: a neighbour whose lateral force never changed (straight track, a
+        # vertical-only vehicle) leaves a singular 2 x 2 system
+        lam = 1e-6 * np.maximum(a, c) + 1e-30
+        a, c = a + lam, c + lam
+        det = a * c - b * b
+        inv = np.stack([np.stack([c, -b], -1), np.stack([-b, a], -1)], -2) / det[:, None, None]
+        self._cx = self._cx_sxy @ inv                                     # (nw, 4, 2)
+        self._cx[nb < 0] = 0.0
+
+    def _cross(self, dF: np.ndarray) -> np.ndarray:
+        """The learned neighbour-wheelset part of the bridge's response (4, nw) to dF (2, nw)."""
+        if self._cx is None or not self.cross:
+            return 0.0
+        g = dF[:, np.maximum(self._nb, 0)]
+        return np.einsum("wij,jw->iw", self._cx, g)
+
+    def _inner_newton(self, ex, n, sv, guess, rt, Fk, D, rs, Fs):
+        """Refine the first update with ``inner`` vehicle-only Newton iterations on the
+        reduced residual R̂(r) = r̃_k + C (F(r) − F_k) − r: the bridge is affine in the
+        forces within the step, so R̂ is the sweep's residual but for the bridge couplings
+        the per-wheelset flexibility C leaves out, while F(r) is the vehicle FMU's own
+        (nonlinear: Hertz) response. Each costs one vehicle step (rollback), no bridge step.
+        Appends the vehicle evaluations to ``rs``/``Fs`` (the secant update's data)."""
+        for _ in range(self.inner):
+            Fr = self.newton.forces(ex, n, sv, guess)
+            rs.append(guess.copy())
+            Fs.append(Fr)
+            dF = Fr - Fk
+            model = rt + self.newton.bridge_response(self._flex, dF) + self._cross(dF)   # r̃(r)
+            guess = guess + D(model - guess)
+        return guess
+
     def _prepare_flexibility(self, ex: Exchange, n: int, sv, guess) -> None:
         """This step's flexibility model: the bridge's flexibility (None before its first
         step, or from a bridge FMU without the outputs: then the learned "wheel" model, with
@@ -321,17 +459,40 @@ class FixedPoint:
             return 2.0 * r[0] - r[1]
         return r[0].copy()
 
-    def step(self, ex: Exchange, n: int) -> None:
-        sv, sb = ex.vehicle.get_state(), ex.bridge.get_state()
+    def _start(self, ex: Exchange, n: int) -> None:
+        """Forget the models at the first step; find the neighbouring wheelsets."""
         if n == 0:
             self._hist = []
             self._sxy = self._sxx = self._dcache = None
             self.newton.reset()
+            self._nb = self._cx = self._cx_sxy = self._cx_sxx = None
+        if self.jacobian == "flexibility" and (self._nb is None
+                                               or self._nb.size != ex.rail.shape[1]):
+            self._nb = self._neighbours(ex.x_at(n + 1))
+
+    def _finish(self, ex: Exchange, it: int, V, W, shape, rs, Fs, rts, Fsw) -> None:
+        """Counters, and what the models learn from the converged step's sweeps."""
+        self.iterations += it
+        self.max_sweeps = max(self.max_sweeps, it)
+        if self.jacobian == "flexibility" and self._flex is not None:
+            self.newton.secant(rs, Fs, ex.h)
+            if self.cross:
+                self._learn_cross(rts, Fsw)
+        if self.jacobian != "none" and V and (self.jacobian == "wheel" or self._flex is None):
+            self._learn(V, W, shape)
+        if self.reuse and V:
+            self._past = [(V, W)] + self._past[: self.reuse - 1]
+
+    def step(self, ex: Exchange, n: int) -> None:
+        sv, sb = ex.vehicle.get_state(), ex.bridge.get_state()
+        self._start(ex, n)
         self._hist = [ex.rail.copy()] + self._hist[: self.predictor]
         guess = self._predict()
         if self.jacobian == "flexibility" and self.accelerator == "iqn-ils":
             self._prepare_flexibility(ex, n, sv, guess)
         V, W = [], []
+        rs, Fs = [], []                 # rail states handed to the vehicle, its forces
+        rts, Fsw = [], []               # the bridge's rail states and the forces, full sweeps
         r_prev = rt_prev = None
         use_model, res0 = True, None
         for it in range(1, self.max_iter + 1):
@@ -341,7 +502,11 @@ class FixedPoint:
                 self.rollbacks += 1
             ex.rail = guess
             self.sweep.step(ex, n)
+            rs.append(guess.copy())
+            Fs.append(ex.bridge_forces.copy())
             rt = ex.rail.copy()                     # r̃ = G(guess)
+            rts.append(rt)
+            Fsw.append(Fs[-1])
             res = rt - guess
             size = np.max(np.abs(res[:2]))
             if it > 1 and size <= self.tol:
@@ -366,7 +531,7 @@ class FixedPoint:
                     W.insert(0, (rt - rt_prev).ravel())
                 Vs = V + [c for pv, _ in self._past for c in pv]
                 D = self._model(res.shape) if use_model else None
-                if Vs:
+                if Vs and (self.subspace or D is None):
                     Ws = W + [c for _, pw in self._past for c in pw]
                     Va, Wa = np.array(Vs).T, np.array(Ws).T
                     alpha = np.linalg.lstsq(Va, -res.ravel(), rcond=1e-12)[0]
@@ -379,17 +544,15 @@ class FixedPoint:
                             + D(res + (Va @ alpha).reshape(res.shape))
                 else:
                     guess = guess + (self.omega0 * res if D is None else D(res))
+                    if D is not None and self.inner and self.jacobian == "flexibility" \
+                            and self._flex is not None:
+                        guess = self._inner_newton(ex, n, sv, guess, rt, Fs[-1], D, rs, Fs)
             r_prev, rt_prev = res, rt
         else:
             raise CouplingError(ex.time(n + 1), None, "rail displacement",
                                 f"implicit coupling ({self.accelerator}) did not converge in "
                                 f"{self.max_iter} sweeps (residual {size:.3g} m)")
-        self.iterations += it
-        self.max_sweeps = max(self.max_sweeps, it)
-        if self.jacobian != "none" and V and (self.jacobian == "wheel" or self._flex is None):
-            self._learn(V, W, res.shape)
-        if self.reuse and V:
-            self._past = [(V, W)] + self._past[: self.reuse - 1]
+        self._finish(ex, it, V, W, res.shape, rs, Fs, rts, Fsw)
 
 
 ALGORITHMS = {"gauss-seidel": lambda: GaussSeidel(True),
