@@ -197,17 +197,21 @@ class RailFlexibility:
         partner = np.arange(ns) ^ 1
         partner[partner >= ns] = ns - 1
         Zo, Zp = self._z_blocks(idx, partner)
-        ly, lz = self._lat[:, None], self._vert[:, None]
-        A = np.stack([W * ly, W * lz], axis=1)                  # (m, 2, ns): load / read rows
-        Sl = np.stack([S * ly, S * lz], axis=1)                 # slope read rows
+        ly, lz = self._lat[None, :], self._vert[None, :]
+        Wt, St = W.T[:, None, :], S.T[:, None, :]                # (ns, 1, m)
+        A = np.concatenate([Wt * ly, Wt * lz], axis=1)          # (ns, 2, m): load / read rows
+        Sl = np.concatenate([St * ly, St * lz], axis=1)         # slope read rows
         out = np.empty((16, ns))
         c2 = 2.0 / h
-        for Z, L, o in ((Zo, A, 0), (Zp, A[:, :, partner], 8)):
-            ZL = np.einsum("sab,bjs->ajs", Z, L)                # (m, 2 forces, ns)
-            c = np.einsum("ais,ajs->ijs", A, ZL)                # (2 rail rows, 2 forces, ns)
-            cs = np.einsum("ais,ajs->ijs", Sl, ZL)
-            out[o: o + 4] = c.reshape(4, ns)
-            out[o + 4: o + 8] = (c2 * c + speed * cs).reshape(4, ns)
+        v = np.asarray(speed, dtype=float).reshape(-1, 1, 1) if np.ndim(speed) else speed
+        # batched matrix products per slot (np.matmul: a few µs, where the equivalent einsums
+        # took about 50 µs each on 64 slots)
+        for Z, L, o in ((Zo, A, 0), (Zp, A[partner], 8)):
+            ZL = Z @ L.transpose(0, 2, 1)                       # (ns, m, 2 forces)
+            c = A @ ZL                                          # (ns, 2 rail rows, 2 forces)
+            cs = Sl @ ZL
+            out[o: o + 4] = c.reshape(ns, 4).T
+            out[o + 4: o + 8] = (c2 * c + v * cs).reshape(ns, 4).T
         return out
 
     def next_step(self, x, h: float) -> np.ndarray:
