@@ -124,6 +124,11 @@ def test_mcs_sweep_reports_the_monte_carlo_studies_max_response(tmp_path):
         want = float(one[f"max_response_{q}"].sel({ax: 1}))
         assert res.dataset[f"max_{q}"].values[0, 1] == pytest.approx(want, rel=1e-12), q
         assert res.dataset[f"peak_std_{q}"].values[0, 1] > 0, q
+        # its standard error: σ √(1/N + 9/(2(N - 1))) at the time of the max of |μ| + 3σ
+        mu, sd = (one[f"{s}_{q}"].sel({ax: 1}).values for s in ("mean", "std"))
+        k = int(np.argmax(np.abs(mu) + 3 * sd))
+        se = res.dataset[f"se_max_{q}"].values[0, 1]
+        assert se == pytest.approx(sd[k] * np.sqrt(1 / 3 + 4.5 / 2), rel=1e-12) and se > 0, q
     text = write_report(tmp_path).read_text()
     assert "Statistic **mcs**" in text and "3 Monte Carlo samples per point" in text, text
 

@@ -317,7 +317,8 @@ def _study_points(scn, statistic, pts, scns, folder, out_dir, execution, values,
             except TtbiError as exc:
                 failures.append({"point": label, "error": str(exc).splitlines()[0]})
             continue
-        values[i] = {q: _npem_value(res.dataset, q, ax, sw) for q, ax, _ in QUANTITIES}
+        value = _mcs_value if method == "mcs" else _npem_value
+        values[i] = {q: value(res.dataset, q, ax, sw) for q, ax, _ in QUANTITIES}
 
 
 def run_sweep(scn: Scenario, statistic: str | None = None, *, out_dir=None, resume: bool = False,
@@ -415,6 +416,22 @@ def _npem_value(ds, q, axis, sw):
             float(ds[f"peak_of_std_{q}"].sel(sel)), np.nan)
 
 
+def _mcs_value(ds, q, axis, sw):
+    """``_npem_value`` of a Monte Carlo study with the standard error of the max: at the time
+    t* of the max of |μ| + 3σ, SE = σ(t*) √(1/N + 9/(2(N − 1))), from SE(μ̂) = σ/√N and
+    SE(σ̂) ≈ σ/√(2(N − 1)) (normal samples; the two nearly independent), N the study's
+    finished crossings. It ignores that t* itself is estimated (the max of a noisy envelope
+    is biased upward by about that SE)."""
+    value = _npem_value(ds, q, axis, sw)
+    sel = {axis: sw.car if axis == "car" else sw.span}
+    mu, sd = ds[f"mean_{q}"].sel(sel).values, ds[f"std_{q}"].sel(sel).values
+    n = int(ds.attrs.get("n_finished", 0))
+    if n < 2 or not np.any(np.isfinite(mu)):
+        return value
+    k = int(np.nanargmax(np.abs(mu) + 3.0 * sd))
+    return value[:3] + (float(sd[k] * np.sqrt(1.0 / n + 4.5 / (n - 1))),)
+
+
 def _dataset(scn, pts, values, statistic, failures) -> xr.Dataset:
     sw = scn.sweep
     nc, nx = (len(sw.curve_values) if sw.curves else 1), len(sw.x_values)
@@ -430,7 +447,7 @@ def _dataset(scn, pts, values, statistic, failures) -> xr.Dataset:
         data[f"peak_mean_{q}"] = (("curve", "x"), arr[1], {**u, "long_name": f"peak of the mean {label}"})
         data[f"peak_std_{q}"] = (("curve", "x"), arr[2], {**u, "long_name": f"peak of the std {label}"})
         data[f"se_max_{q}"] = (("curve", "x"), arr[3], {**u, "long_name": f"standard error of max {label} "
-                                                          f"(cv statistic; nan otherwise)"})
+                                                          f"(cv and mcs statistics; nan otherwise)"})
     coords = {"x": ("x", np.asarray(sw.x_values, float), {"long_name": sw.x}),
               "curve": ("curve", np.asarray(sw.curve_values if sw.curves else [np.nan], float),
                         {"long_name": sw.curves or "-"})}
