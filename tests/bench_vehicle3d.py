@@ -24,6 +24,9 @@ numba 0.68.1 against TTBI_NUMBA=0, the same iterations and numbers): cone 63.4 (
 S1002/UIC60 79.0 (279.5), S1002/UIC60 rigid 93.7 (331.7), LM/60kg 71.0 (253.8), Polach numpy
 either way 362-367. --compile: a fresh process's prepare + first step 14.8 s CPU (cone) /
 12.3 s (LM/60kg tables) with an empty kernel cache, 0.43-0.49 s with it filled.
+2026-12-25, 2-core AMD EPYC with AVX-512, load 5 (`1000 3`), CPU µs/step numba (numpy):
+cone 57.5 (223.9), S1002/UIC60 rigid 112.5 (287.5), LM/60kg 47.0 (152.4), Polach numpy 250-330;
+the same iterations, numbers equal to round-off (numpy's AVX-512 cbrt, kernels.py).
 """
 import os
 import subprocess
