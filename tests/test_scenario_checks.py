@@ -52,7 +52,7 @@ def test_every_enumerated_key_is_checked_against_its_values(section, key, values
     value = [bad] if key == "components" else bad
     probs = [p for p in _problems({section: {key: value}}) if f"[{section}] {key} = {value!r}: expected" in p]
     assert len(probs) == 1, probs
-    assert probs[0].endswith(" " + ", ".join(map(str, values))), probs
+    assert probs[0].endswith(" " + ", ".join('""' if v == "" else str(v) for v in values)), probs
     # no allowed value is refused as such (some need other keys: an aftershock file its path)
     for v in values:
         try:

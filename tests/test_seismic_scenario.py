@@ -72,7 +72,7 @@ def test_an_ensemble_gives_its_median_member(tmp_path, stand_in):
     ({"wave_speed": 10.0}, "wave_speed = 10.0"),
     ({"wave_speed": 800.0, "seismic_model": "pier_oscillator"}, "wave_speed needs"),
     ({"seismic_params_file": "missing.toml"}, "file not found"),
-    ({"pier_hysteresis": "elastic"}, "pier_hysteresis"),
+    ({"pier_hysteresis": "elastic"}, 'pier_hysteresis = .elastic.: expected one of "", bilinear, takeda'),
 ])
 def test_bad_seismic_keys_are_named(tmp_path, deformation, match):
     with pytest.raises(ScenarioError, match=match):

@@ -220,8 +220,8 @@ def _check_value(section: str, key: str, value, allowed: tuple, problems: list, 
     if all(_allowed(v, allowed, fold) for v in items):
         return
     expected = "a list of" if isinstance(value, list) else "one of"
-    problems.append(f"{where}: [{section}] {key} = {value!r}: expected {expected} "
-                    f"{', '.join(map(str, allowed))}")
+    names = ", ".join('""' if a == "" else str(a) for a in allowed)   # an empty default shown
+    problems.append(f"{where}: [{section}] {key} = {value!r}: expected {expected} {names}")
 
 
 def _allowed(value, allowed: tuple, fold: bool) -> bool:
