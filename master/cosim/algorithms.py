@@ -491,6 +491,8 @@ class FixedPoint:
         if self.jacobian == "flexibility" and self.accelerator == "iqn-ils":
             self._prepare_flexibility(ex, n, sv, guess)
         V, W = [], []
+        # what the "flexibility" models learn from this step (nothing is kept otherwise):
+        learn = self.jacobian == "flexibility"
         rs, Fs = [], []                 # rail states handed to the vehicle, its forces
         rts, Fsw = [], []               # the bridge's rail states and the forces, full sweeps
         r_prev = rt_prev = None
@@ -502,11 +504,12 @@ class FixedPoint:
                 self.rollbacks += 1
             ex.rail = guess
             self.sweep.step(ex, n)
-            rs.append(guess.copy())
-            Fs.append(ex.bridge_forces.copy())
             rt = ex.rail.copy()                     # r̃ = G(guess)
-            rts.append(rt)
-            Fsw.append(Fs[-1])
+            if learn:
+                rs.append(guess.copy())
+                Fs.append(ex.bridge_forces.copy())
+                rts.append(rt)
+                Fsw.append(Fs[-1])
             res = rt - guess
             size = np.max(np.abs(res[:2]))
             if it > 1 and size <= self.tol:

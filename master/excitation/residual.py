@@ -2,8 +2,8 @@
 
 The scenario's [deformation] keys (``record`` elcentro/synthetic, ``pga_g``, ``seed``) give one
 ground motion, applied uniformly at every support in y (or delayed support by support with
-``wave_speed``; ``n_motions`` > 1: the median member of a synthetic ensemble): El Centro 1940 N–S scaled to the PGA
-(``master.excitation.seismic.load_elcentro``) or the first seeded Kanai–Tajimi/Clough–Penzien
+``wave_speed``; ``n_motions`` > 1: the median member of a synthetic ensemble): El Centro 1940
+N–S scaled to the PGA (``master.excitation.seismic.load_elcentro``) or the first seeded Kanai–Tajimi/Clough–Penzien
 sample of ``SeedSequence(seed)`` (``SyntheticMotion``; the pier-oscillator model gives every pier
 its own sample, a uniform excitation needs one). ``bridge_fmu.seismic.residual_rails`` runs the
 transverse slab-track model (parameters: the scenario's ``SlabParams`` and
@@ -176,5 +176,5 @@ def nonlinear_residual(params, record: str, pga_g: float, seed: int, x_grid,
     return out
 
 
-__all__ = ["COLUMNS", "cache_dir", "ground_motion", "median_member", "nodal_residual", "nonlinear_residual",
-           "remember", "summary_of", "support_input"]
+__all__ = ["COLUMNS", "cache_dir", "ground_motion", "median_member", "nodal_residual",
+           "nonlinear_residual", "remember", "summary_of", "support_input"]

@@ -71,21 +71,13 @@ def read_pier_offsets_csv(path, n_spans: int) -> np.ndarray:
     return out
 
 
-def uses_nonlinear(scn: Scenario) -> bool:
-    """True when the seismic residual comes from the nonlinear bridge analysis
-    (``seismic_model = "nonlinear"``, a PGA, no pier offsets given)."""
-    d = scn.deformation
-    return (d.seismic_model == "nonlinear" and bool(d.pga_g) and not d.pier_offsets
-            and not d.pier_offsets_file)
-
-
 def seismic_of(scn: Scenario, params=None):
     """(pier_offsets (n_spans+1, 2) in m, SeismicResult or None): the residual (y, z) of every
     support line (abutments 0) from [deformation]; zeros with the nonlinear model (its residual
     is the rails' own, ``rail_deformation_for``)."""
     d, n = scn.deformation, scn.bridge.n_spans
     offs = np.zeros((n + 1, 2))
-    if uses_nonlinear(scn):
+    if d.uses_nonlinear:
         return offs, None
     if d.pier_offsets:
         offs[1:-1, 0] = d.pier_offsets
@@ -118,7 +110,7 @@ def rail_deformation_for(scn: Scenario, x_grid=None, *, camber=None, pier_offset
         bear[:, :, 0] = np.asarray(scn.deformation.bearing_offsets, dtype=float)
     r = rail_deformation(params, girder_camber=a, pier_offsets=offs, x_grid=x_grid,
                          bearing_offsets=bear, camber_shape=scn.deformation.camber_shape)
-    if pier_offsets is None and uses_nonlinear(scn):
+    if pier_offsets is None and scn.deformation.uses_nonlinear:
         d = scn.deformation
         nl = nonlinear_residual(params, d.record, d.pga_g, d.seed, r["x"], seismic_params_of(d),
                                 d.wave_speed, d.n_motions)

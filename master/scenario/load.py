@@ -411,8 +411,7 @@ def _check_deformation(d: DeformationSpec, bridge: BridgeSpec, problems: list, w
     path = _resolve(base, d.pier_offsets_file)
     if path and not Path(path).is_file():
         problems.append(f"{sec} pier_offsets_file = {path!r}: file not found")
-    nonlinear = d.seismic_model == "nonlinear" and d.pga_g and not (d.pier_offsets or path)
-    if nonlinear and d.n_motions > 1 and d.record != "synthetic":
+    if d.uses_nonlinear and d.n_motions > 1 and d.record != "synthetic":
         problems.append(f"{sec} n_motions = {d.n_motions} with seismic_model = 'nonlinear' is an "
                         f"ensemble of synthetic motions: needs record = 'synthetic', not {d.record!r}")
     if not math.isfinite(d.wave_speed) or 0 < abs(d.wave_speed) < 50:

@@ -300,8 +300,9 @@ class DeformationSpec:
             "(master/excitation/seismic.py)")
     seismic_model: str = key(
         "nonlinear", values=SEISMIC_MODELS,
-        doc="residual rail deformation of the main shock: `nonlinear` (the default) = time history of the slab-track bridge with sliding/yielding bearings, shear "
-            "keys, sliding layer, stoppers, fasteners and piers, lateral with roll; the rails' "
+        doc="residual rail deformation of the main shock: `nonlinear` (the default) = time "
+            "history of the slab-track bridge with sliding/yielding bearings, shear keys, "
+            "sliding layer, stoppers, fasteners and piers, lateral with roll; the rails' "
             "residual y straight from it (bridge_fmu/seismic, parameters and sources in "
             "bridge_fmu/seismic_params.toml; master/excitation/residual.py; about 1 CPU min per "
             "analysis, cached per bridge, motion and PGA; docs/seismic.md); `pier_oscillator` = "
@@ -335,6 +336,13 @@ class DeformationSpec:
         default_factory=list, unit="m",
         doc="lateral residual offset of each girder end on its bearings, `[[start, end], ...]` "
             "per span (added to the pier-top residuals; the seismic model keeps bearings rigid)")
+
+    @property
+    def uses_nonlinear(self) -> bool:
+        """True when the seismic residual comes from the nonlinear bridge analysis
+        (``seismic_model = "nonlinear"``, a PGA, no pier offsets given)."""
+        return (self.seismic_model == "nonlinear" and bool(self.pga_g) and not self.pier_offsets
+                and not self.pier_offsets_file)
 
     @property
     def active(self) -> bool:
