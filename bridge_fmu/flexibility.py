@@ -20,6 +20,13 @@ wᵀ Z w over the DOFs of its element; the rail velocity it sees adds the convec
   ``bridge_fmu.interface``: d(rail_y, rail_z, rail_vy, rail_vz)/d(Fy, Fz) of the same wheel,
   then of the other wheel of its wheelset (slot k ± 1), for wheels at x moving at ``speed``.
 
+On the slab track (one Hermite cubic per rail element, the same for every slot) a block is a
+quadratic form in V = [1, ξ, ξ², ξ³] of the wheel's place ξ in its element: c = Vᵀ Q V with
+Q = Lᵀ Z L per element and side, tabulated once by ``prepare`` (``_tables``), so a step's
+blocks are a gather and two small products (about 40 µs for 64 slots, where gathering Z
+and the weights per step took about 0.5 ms and relocated the model; issue 23). Both paths
+give the same numbers to round-off (tests/test_flexibility_newton.py).
+
 Only numpy (shipped inside the FMU). It reads the models' wheel-mapping tables (``_idx2``,
 ``_W2``, ``_V``, ``_row_sum``, ``_elem_dofs``) and steps their integrator from rest to solve
 with K_eff (``set_state``/``step``, restored afterwards).
@@ -143,6 +150,24 @@ class RailFlexibility:
         self._keys, self._vals = keys[o], vals[o]
         self._h = h
         self._cache_idx = None
+        self._Q = None if self._girder else self._tables()
+
+    def _tables(self) -> np.ndarray:
+        """Slab track: per element column c (both rails and their dummy columns, as
+        ``_elem_dofs``) the quadratic forms Q[c, s, i, j] (4 × 4) with c_ij = Vᵀ Q V the
+        compliance of rail row i (y, z) under force j (Fy, Fz) of the own (s = 0) or the
+        partner wheel (s = 1: the same element of the other rail), stored (ncol, 32, 4): rows
+        (s, i, j, a), columns b."""
+        model = self.model
+        E = np.asarray(model._elem_dofs[: self.m])
+        ncol = E.shape[1]
+        other = (np.arange(ncol) + ncol // 2) % ncol
+        a, b = E.T, E[:, other].T                                   # (ncol, m) own, partner
+        Z = np.stack([self._lookup(a[:, :, None], a[:, None, :]),
+                      self._lookup(a[:, :, None], b[:, None, :])], axis=1)   # (ncol, 2, m, m)
+        L = np.stack([model._coef * self._lat[:, None], model._coef * self._vert[:, None]])
+        Q = np.einsum("ipa,cspq,jqb->csijab", L, Z, L)
+        return np.ascontiguousarray(Q.reshape(ncol, 32, 4))          # rows (s, i, j, a), columns b
 
     def _lookup(self, p, q):
         """Z[p, q] for index arrays (0 where not probed, e.g. the dummy DOF n)."""
@@ -185,8 +210,14 @@ class RailFlexibility:
     def blocks(self, x, speed, h: float) -> np.ndarray:
         """Flexibility of the step of size h (s) with the wheels at x (n_slots,) (m) moving at
         ``speed`` (n_slots,) (m/s): (16, n_slots), rows ``interface.FLEX_ROWS`` (m/N, m/(N s)).
-        Leaves the model located at x."""
+        Leaves the model located at x (the general path; the slab track's tabulated path does
+        not touch the model)."""
         self.prepare(h)
+        x = np.asarray(x, dtype=float)
+        if self._Q is not None:
+            out = self._tabulated(x, speed, h)
+            if out is not None:
+                return out
         model = self.model
         model._ensure_located(np.asarray(x, dtype=float))
         m = self.m
@@ -212,6 +243,31 @@ class RailFlexibility:
             cs = Sl @ ZL
             out[o: o + 4] = c.reshape(ns, 4).T
             out[o + 4: o + 8] = (c2 * c + v * cs).reshape(ns, 4).T
+        return out
+
+    def _tabulated(self, x, speed, h: float):
+        """``blocks`` from the tables of ``_tables``, or None where they do not apply (the two
+        wheels of a wheelset at different x, an odd number of slots)."""
+        model = self.model
+        ns = x.size
+        if ns % 2 or not np.array_equal(x[0::2], x[1::2]):
+            return None
+        le, n_el = model.element_length, model.n_rail_el
+        g = (x - model.x0) / le                                     # as the model's _locate
+        e = np.floor(g)
+        on = (e >= 0) & (e < n_el)
+        xi = np.clip(np.where(np.isfinite(g), g - e, 0.0), 0.0, 1.0)
+        col = np.where(on, e, n_el).astype(np.intp) + model._rail_of_slot
+        V = np.stack([np.ones(ns), xi, xi * xi, xi * xi * xi], axis=1)            # (ns, 4)
+        D = np.stack([np.zeros(ns), np.ones(ns), 2.0 * xi, 3.0 * xi * xi], axis=1) / le
+        QV = (self._Q[col] @ V[:, :, None]).reshape(ns, 8, 4)       # Q V, (s, i, j) = 8 forms
+        c = (QV @ V[:, :, None])[:, :, 0]                           # (ns, 8): own (4), partner (4)
+        cs = (QV @ D[:, :, None])[:, :, 0]
+        v = np.asarray(speed, dtype=float)[:, None] if np.ndim(speed) else speed
+        cv = (2.0 / h) * c + v * cs
+        out = np.empty((16, ns))
+        out[0:4], out[4:8] = c[:, :4].T, cv[:, :4].T
+        out[8:12], out[12:16] = c[:, 4:].T, cv[:, 4:].T
         return out
 
     def next_step(self, x, h: float) -> np.ndarray:

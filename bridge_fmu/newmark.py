@@ -94,8 +94,8 @@ class NewmarkAverageAcceleration:
                              f"{self.K.shape}, {None if self.C is None else self.C.shape}")
         self.n = n
         self.pad = int(pad)
-        # State rows u, v, a (+ zero padding), contiguous so that the whole effective load
-        # M (4/h² u + 4/h v + a) + C (2/h u + v) is one product with the flattened buffer.
+        # State rows u, v, a (+ zero padding), contiguous: one flat buffer to compare (the
+        # effective-load cache) and to gather the rail state from.
         self.state_buffer = np.zeros((3, n + self.pad))
         self._state_flat = self.state_buffer.reshape(-1)
         self.u, self.v, self.a = (self.state_buffer[i, :n] for i in range(3))
@@ -134,18 +134,17 @@ class NewmarkAverageAcceleration:
         else:
             cf = scipy.linalg.cho_factor(Keff)
             self._solve = lambda b, _cf=cf: scipy.linalg.cho_solve(_cf, b, check_finite=False)
-        # Effective-load operator B with B @ [u; v; a] = M (c0 u + c1 v + a) + C (c2 u + v).
-        C = self.C if self.C is not None else 0.0 * self.M
-        blocks = [c0 * self.M + c2 * C, c1 * self.M + C, self.M]
-        if self.pad:
-            z = (scipy.sparse.csr_matrix((self.n, self.pad)) if self.sparse
-                 else np.zeros((self.n, self.pad)))
-            blocks = [blocks[0], z, blocks[1], z, blocks[2], z]
+        # Effective load M (c0 u + c1 v + a) + C (c2 u + v) = [M C] @ [w1; w2]: one product
+        # with the non-zeros of M and C once (slab track: 118 806 where the operator on
+        # [u; v; a] held 265 414; 0.13 against 0.23 ms per step, issue 23)
+        blocks = [self.M] if self.C is None else [self.M, self.C]
         if self.sparse:
             self._B = scipy.sparse.hstack(blocks).tocsr()
-            self._B.eliminate_zeros()    # one CSR product per step, structural non-zeros only
+            self._B.eliminate_zeros()    # structural non-zeros only
         else:
             self._B = np.hstack(blocks)
+        self._wv = np.zeros(len(blocks) * self.n)   # [w1; w2]
+        self._coef = (c0, c1, c2)
         self._h, self._c2 = h, c2
         self._rhs_state = None
 
@@ -178,6 +177,20 @@ class NewmarkAverageAcceleration:
         self.a[:] = a
 
     # ---------------------------------------------------------------- hot loop
+    def _effective_load(self) -> np.ndarray:
+        """M (c0 u + c1 v + a) + C (c2 u + v) of the current state, (n,)."""
+        c0, c1, c2 = self._coef
+        n, wv = self.n, self._wv
+        w1 = wv[:n]
+        np.multiply(self.u, c0, out=w1)
+        w1 += c1 * self.v
+        w1 += self.a
+        if self.C is not None:
+            w2 = wv[n:]
+            np.multiply(self.u, c2, out=w2)
+            w2 += self.v
+        return self._B @ wv
+
     def step(self, f_next, h: float | None = None) -> np.ndarray:
         """Advance (u, v, a) from t to t+h under the load ``f_next`` = f(t+h), shape (n,).
 
@@ -197,7 +210,7 @@ class NewmarkAverageAcceleration:
         if self._rhs_state is not None and np.array_equal(flat, self._rhs_state):
             rhs = self._rhs_base.copy()
         else:
-            rhs = self._B @ flat
+            rhs = self._effective_load()
             self._rhs_state, self._rhs_base = flat.copy(), rhs.copy()
         rhs += f_next
         u1 = self._solve(rhs)

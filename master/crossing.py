@@ -16,7 +16,7 @@ from master.cosim.exchange import Exchange
 from master.cosim.health import HealthMonitor
 from master.cosim.loop import simulate
 from master.cosim.observers import Progress, Recorder
-from master.cosim.setup import aftershock_setup, algorithm_for, run_length
+from master.cosim.setup import aftershock_setup, algorithm_for, jacobian_for, run_length
 from master.errors import TtbiError
 from master.excitation.composite import make_profile
 from master.fmi.pool import InstancePool, fresh_pair
@@ -52,7 +52,7 @@ def run(scn: Scenario, xi=None, *, field=None, pool: InstancePool | None = None,
     with (pool.lease(scn) if pool is not None else fresh_pair(scn)) as pair:
         vehicle = FmuVehicle(pair.vehicle, vehicle_parameters(scn))
         bridge = FmuBridge(pair.bridge, bridge_parameters(scn), scn.bridge.n_spans,
-                           flexibility=scn.run.coupling_jacobian == "flexibility")
+                           flexibility=jacobian_for(scn) == "flexibility")
         ex = Exchange(vehicle, bridge, profile, scn.run.t0, h,
                       allow_contact_loss=scn.run.allow_contact_loss, support=support)
         try:
@@ -67,5 +67,7 @@ def run(scn: Scenario, xi=None, *, field=None, pool: InstancePool | None = None,
     for key in ("iterations", "rollbacks", "max_sweeps"):
         if hasattr(alg, key):
             ds.attrs[f"coupling_{key}"] = int(getattr(alg, key))
+    if hasattr(alg, "jacobian"):   # the model "auto" chose (a 'flexibility' without the
+        ds.attrs["coupling_jacobian"] = alg.jacobian   # bridge's outputs runs as 'wheel')
     ds = assess(scn, health, ds)[0]   # ds.attrs["status"]: ok, suspect: ..., failed: ...
     return Result(ds, error is None, error, wall)

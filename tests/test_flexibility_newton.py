@@ -100,3 +100,46 @@ def test_fmu_case_two_sweeps():
     # 1127 = 2.059 with the paper's eccentric track (the default, issue 20): the girder's
     # twist couples every wheel on a span, which the wheelset model of the Jacobian leaves out
     assert ds.attrs["coupling_iterations"] / ds.attrs["steps_done"] <= 2.1
+
+
+def test_slab_tables_equal_the_general_path():
+    """The slab track's tabulated blocks (quadratic forms in [1, ξ, ξ², ξ³] per element) are
+    the general path's wᵀ Z w to round-off, wheels on the approach, the bridge, element ends
+    and off the track; they do not relocate the model."""
+    scn, ex = _exchange("coupling_slab.toml")
+    m = ex.bridge.model
+    f = RailFlexibility(m)
+    f.prepare(H)
+    rng = np.random.default_rng(3)
+    le = m.element_length
+    x = np.repeat(np.r_[rng.uniform(m.x0, m.x_end, m.n_slots // 2 - 3),
+                        m.x0 + 7 * le, m.x0 - 1.0, m.x_end + 1.0], 2)
+    speed = np.full(m.n_slots, 50.0)
+    located = m._x_cached.copy()
+    tab = f.blocks(x, speed, H)
+    assert np.array_equal(m._x_cached, located, equal_nan=True)
+    Q, f._Q = f._Q, None
+    general = f.blocks(x, speed, H)
+    f._Q = Q
+    scale = np.abs(general).max(axis=1, keepdims=True)
+    assert np.abs(tab - general).max() <= 1e-12 * scale.max()
+    assert (np.abs(tab - general) <= 1e-12 * scale).all()
+    assert not general[:, -4:].any()                     # off the modelled track: no response
+    # the wheels of a wheelset at different x: the general path answers
+    x2 = x.copy()
+    x2[1] += 0.3
+    assert f._tabulated(x2, speed, H) is None
+    assert np.abs(f.blocks(x2, speed, H)[:, 2:] - tab[:, 2:]).max() <= 1e-12 * scale.max()
+
+
+@pytest.mark.parametrize("vehicle_type,fmu,expected", [("ice3_3d", "", "flexibility"),
+                                                       ("sprung_mass", "", "wheel"),
+                                                       ("ice3_3d", "other.fmu", "wheel")])
+def test_auto_jacobian(vehicle_type, fmu, expected):
+    from master.cosim.setup import jacobian_for
+    scn = load_scenario(ROOT / "scenarios" / "coupling_slab.toml")
+    assert scn.run.coupling_jacobian == "auto"
+    scn = replace(scn, vehicle=replace(scn.vehicle, vehicle_type=vehicle_type, fmu=fmu))
+    assert jacobian_for(scn) == expected
+    scn = replace(scn, run=replace(scn.run, coupling_jacobian="none"))
+    assert jacobian_for(scn) == "none"

@@ -89,8 +89,12 @@ def _before_run(m, x, Fy, Fz):
 def test_track_on_the_axis_is_the_model_before_issue_20():
     """e = 0 with the parameters of the model before issue 20 reproduces its numbers (static
     rail response under two wheel pairs with lateral forces, then 20 moving steps; slab track
-    and bare girders of 6 elements per span), to 1e-12 of each quantity's scale (measured: bit
-    for bit, and K, M, C bit-identical)."""
+    and bare girders of 6 elements per span): the static response to 1e-12 of each quantity's
+    scale (measured: bit for bit, and K, M, C bit-identical), the moving steps to 1e-10 (the
+    effective load is summed as [M C] @ [w1; w2] since issue 23, not as one operator on
+    [u; v; a]: measured 6.5e-12 relative after 20 steps, the round-off of the 4/h² M u term
+    that the step's solution is a small difference of), velocities and accelerations, which
+    are 2/h and 4/h² times displacement differences, to 1e-9."""
     m = SlabTrackBridge(SlabParams(**BEFORE), 4)
     x = np.array([13.0 + 16.25, 13.0 + 16.25, 40.0, 40.0])
     Fy, Fz = np.array([5e3, 3e3, 0.0, 0.0]), np.array([-70e3, -60e3, -50e3, -50e3])
@@ -105,12 +109,12 @@ def test_track_on_the_axis_is_the_model_before_issue_20():
                     2.6882347745044947e-03]
     np.testing.assert_allclose(static[0], ref_static_y, rtol=0, atol=1e-12 * 2.3e-4)
     np.testing.assert_allclose(static[1], ref_static_z, rtol=0, atol=1e-12 * 8.7e-4)
-    np.testing.assert_allclose(moved[1], ref_moved_z, rtol=0, atol=1e-12 * 8.7e-4)
-    np.testing.assert_allclose(moved[3], ref_moved_vz, rtol=0, atol=1e-12 * 2.7e-3)
-    assert mon["mid_z"][0] == pytest.approx(-3.442993347233012e-04, rel=1e-12)
-    assert mon["mid_y"][0] == pytest.approx(4.90001168801831e-06, rel=1e-12)
-    assert mon["mid_az"][0] == pytest.approx(0.017312780489168317, rel=1e-12)
-    assert mon["pier_top_y"][0] == pytest.approx(2.1696087219550167e-06, rel=1e-12)
+    np.testing.assert_allclose(moved[1], ref_moved_z, rtol=0, atol=1e-10 * 8.7e-4)
+    np.testing.assert_allclose(moved[3], ref_moved_vz, rtol=0, atol=1e-9 * 2.7e-3)  # 2/h Δu
+    assert mon["mid_z"][0] == pytest.approx(-3.442993347233012e-04, rel=1e-10)
+    assert mon["mid_y"][0] == pytest.approx(4.90001168801831e-06, rel=1e-10)
+    assert mon["mid_az"][0] == pytest.approx(0.017312780489168317, rel=1e-9)
+    assert mon["pier_top_y"][0] == pytest.approx(2.1696087219550167e-06, rel=1e-10)
     # the new monitors: under the track = the axis (e = 0), up to the twist's lateral part
     assert np.array_equal(mon["track_mid_z"], mon["mid_z"])
     np.testing.assert_allclose(mon["track_mid_y"], mon["mid_y"] - 1.10 * mon["mid_rx"],
@@ -120,9 +124,9 @@ def test_track_on_the_axis_is_the_model_before_issue_20():
     _, moved_g, mon_g = _before_run(g, xg, np.zeros(4), Fz)
     ref_g = [-4.01475957522283e-04, -4.011570287346725e-04, -3.599340881731893e-04,
              -3.5970625170063055e-04]
-    np.testing.assert_allclose(moved_g[1], ref_g, rtol=0, atol=1e-12 * 4e-4)
-    assert mon_g["mid_z"][0] == pytest.approx(-4.0529581669688245e-04, rel=1e-12)
-    assert mon_g["mid_az"][0] == pytest.approx(-0.013900737162687513, rel=1e-12)
+    np.testing.assert_allclose(moved_g[1], ref_g, rtol=0, atol=1e-10 * 4e-4)
+    assert mon_g["mid_z"][0] == pytest.approx(-4.0529581669688245e-04, rel=1e-10)
+    assert mon_g["mid_az"][0] == pytest.approx(-0.013900737162687513, rel=1e-9)
 
 
 # ----------------------------------------------------------------------------- statics

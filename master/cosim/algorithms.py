@@ -11,6 +11,7 @@ import logging
 
 import numpy as np
 
+from master.cosim import newton_kernels as kernels
 from master.cosim.exchange import Exchange
 from master.errors import CouplingError, TtbiError
 
@@ -171,11 +172,7 @@ class WheelsetNewton:
     def bridge_response(flex: np.ndarray, dF: np.ndarray) -> np.ndarray:
         """Rail-state change (4, nw) for force changes dF (2, nw) from the per-wheelset
         flexibility (16, nw): own wheel and the other wheel of its wheelset only."""
-        nw = dF.shape[1]
-        partner = np.minimum(np.arange(nw) ^ 1, nw - 1)
-        own = flex[:8].T.reshape(nw, 4, 2)
-        par = flex[8:].T.reshape(nw, 4, 2)
-        return (np.einsum("wij,jw->iw", own, dF) + np.einsum("wij,jw->iw", par, dF[:, partner]))
+        return kernels.bridge_response(flex, np.ascontiguousarray(dF, dtype=float))
 
     SECANT_MIN = 1e-7    # m: smallest rail-displacement change of a wheel that updates its K
     #                      (100 x the 3D train's contact-iteration floor, ~1e-9 m)
@@ -186,45 +183,20 @@ class WheelsetNewton:
         order. Only wheels whose rail displacement moved more than ``SECANT_MIN`` (in practice
         the first update of the step). The velocity columns are weighted by h/2 (their Newmark
         scale against the displacements); dead columns stay zero."""
-        if self.K is None or not self.secant_update:
+        if self.K is None or not self.secant_update or len(r) < 2:
             return
-        nw = self.K.shape[0]
-        partner = np.minimum(np.arange(nw) ^ 1, nw - 1)
         w = np.array([1.0, 1.0, h / 2, h / 2])
         w[list(self._dead)] = 0.0
         w2 = np.concatenate([w, w]) ** 2
-        for k in range(len(r) - 1):
-            dr = r[k + 1] - r[k]
-            big = np.flatnonzero(np.abs(dr[:2]).max(axis=0) > self.SECANT_MIN)
-            if not big.size:
-                continue
-            s = np.concatenate([dr[:, big], dr[:, partner[big]]]).T     # (b, 8)
-            y = (F[k + 1][:, big] - F[k][:, big]).T                       # (b, 2)
-            Kb = self.K[big]
-            e = y - (Kb * s[:, None, :]).sum(axis=2)                      # secant misfit (b, 2)
-            sw = s * w2
-            self.K[big] = Kb + e[:, :, None] * (sw / (sw * s).sum(axis=1)[:, None])[:, None, :]
+        # per wheel: K += (y − K s) (w² s)ᵀ / (sᵀ w² s), s = (Δr own, Δr partner), y = ΔF
+        kernels.secant_update(self.K, np.array(r), np.array(F), w2, self.SECANT_MIN)
 
     def inverse(self, flex: np.ndarray):
         """x ↦ D x (x (4, nw)) from the bridge's flexibility (16, nw), or None without K."""
         if self.K is None or flex is None or flex.shape[1] != self.K.shape[0]:
             return None
-        nw = flex.shape[1]
-        na = nw // 2
-        own = flex[:8].T.reshape(nw, 4, 2)            # d r_i / d F_i
-        par = flex[8:].T.reshape(nw, 4, 2)            # d r_i / d F_partner
-        C = np.empty((na, 8, 4))                      # rows (r_l, r_r), columns (F_l, F_r)
-        C[:, :4, :2], C[:, :4, 2:] = own[0::2], par[0::2]
-        C[:, 4:, :2], C[:, 4:, 2:] = par[1::2], own[1::2]
-        K = np.empty((na, 4, 8))                      # rows (F_l, F_r), columns (r_l, r_r)
-        K[:, :2, :4], K[:, :2, 4:] = self.K[0::2, :, :4], self.K[0::2, :, 4:]
-        K[:, 2:, :4], K[:, 2:, 4:] = self.K[1::2, :, 4:], self.K[1::2, :, :4]
-        D = np.linalg.inv(np.eye(8) - C @ K)
-
-        def apply(x):
-            y = np.einsum("aij,aj->ai", D, x.T.reshape(na, 8))
-            return y.reshape(nw, 4).T
-        return apply
+        D = kernels.wheelset_inverse(np.ascontiguousarray(flex), self.K)   # (nw/2, 8, 8)
+        return lambda x: kernels.apply_wheelset(D, np.ascontiguousarray(x, dtype=float))
 
 
 class FixedPoint:
@@ -369,24 +341,18 @@ class FixedPoint:
             return
         dF = np.diff(np.array(Fsw), axis=0)                               # (k, 2, nw)
         e = np.diff(np.array(rts), axis=0)                                # (k, 4, nw)
-        e -= np.array([WheelsetNewton.bridge_response(self._flex, d) for d in dF])
-        g = dF[:, :, np.maximum(nb, 0)] * (nb >= 0)                       # (k, 2, nw)
-        sxy = np.einsum("kiw,kjw->wij", e, g)                             # (nw, 4, 2)
-        sxx = np.einsum("kiw,kjw->wij", g, g)                             # (nw, 2, 2)
-        if self._cx_sxx is None or self._cx_sxx.shape != sxx.shape:
-            self._cx_sxy, self._cx_sxx = sxy, sxx
-        else:
-            self._cx_sxy = self.CROSS_FORGET * self._cx_sxy + sxy
-            self._cx_sxx = self.CROSS_FORGET * self._cx_sxx + sxx
-        a, b, c = self._cx_sxx[:, 0, 0], self._cx_sxx[:, 0, 1], self._cx_sxx[:, 1, 1]
-        # a small ridge: a neighbour whose lateral force never changed (straight track, a
-        # vertical-only vehicle) leaves a singular 2 x 2 system
-        lam = 1e-6 * np.maximum(a, c) + 1e-30
-        a, c = a + lam, c + lam
-        det = a * c - b * b
-        inv = np.stack([np.stack([c, -b], -1), np.stack([-b, a], -1)], -2) / det[:, None, None]
-        self._cx = self._cx_sxy @ inv                                     # (nw, 4, 2)
-        self._cx[nb < 0] = 0.0
+        for k in range(len(dF)):
+            e[k] -= kernels.bridge_response(self._flex, dF[k])
+        g = np.ascontiguousarray(dF[:, :, np.maximum(nb, 0)] * (nb >= 0))   # (k, 2, nw)
+        nw = nb.size
+        first = self._cx_sxx is None or self._cx_sxx.shape != (nw, 2, 2)
+        if first:
+            self._cx_sxy, self._cx_sxx = np.empty((nw, 4, 2)), np.empty((nw, 2, 2))
+        kernels.cross_accumulate(self._cx_sxy, self._cx_sxx, e, g, self.CROSS_FORGET, first)
+        # the fit (nw, 4, 2), with a small ridge (1e-6 of the larger variance): a neighbour
+        # whose lateral force never changed (straight track, a vertical-only vehicle) leaves
+        # a singular 2 x 2 system
+        self._cx = kernels.cross_fit(self._cx_sxy, self._cx_sxx, nb, 1e-6)
 
     def _cross(self, dF: np.ndarray) -> np.ndarray:
         """The learned neighbour-wheelset part of the bridge's response (4, nw) to dF (2, nw)."""

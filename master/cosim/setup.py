@@ -50,8 +50,22 @@ def aftershock_setup(scn: Scenario, every: int):
     return support, SafetyRecorder(scn.aftershock, every, support)
 
 
+def jacobian_for(scn: Scenario) -> str:
+    """The coupling Jacobian model of ``[run] coupling_jacobian``, ``"auto"`` resolved:
+    ``"flexibility"`` for the built-in 3D vehicle, whose Hertz contact leaves the learned
+    ``"wheel"`` model at 3.4–3.5 sweeps per step (8-car paper case: 2.01 with
+    ``"flexibility"``, 22 against 28 CPU s per smooth crossing, issue 23); ``"wheel"`` for the
+    others, which converge in 2.0 sweeps with it and where the flexibility model's per-step
+    work costs more than it saves (quick start 5.7 against 12.1 CPU s)."""
+    jac = scn.run.coupling_jacobian
+    if jac != "auto":
+        return jac
+    builtin_3d = scn.vehicle.vehicle_type == "ice3_3d" and not scn.vehicle.fmu
+    return "flexibility" if builtin_3d else "wheel"
+
+
 def algorithm_for(scn: Scenario):
     """The coupling scheme of the scenario's [run] section."""
     r = scn.run
     return make_algorithm(r.coupling, r.coupling_tol, r.coupling_max_iter, r.coupling_reuse,
-                          r.coupling_predictor, r.coupling_jacobian)
+                          r.coupling_predictor, jacobian_for(scn))

@@ -32,7 +32,7 @@ RANDOM_METHODS = ("fft", "series")
 SPECTRA = ("german_low", "german_high", "china_hsr") + tuple(f"fra_{i}" for i in range(1, 7))
 # allowed values of keys whose field metadata names them (master.scenario.load checks them all)
 COUPLING_PREDICTORS = (0, 1, 2)
-COUPLING_JACOBIANS = ("wheel", "flexibility", "none")
+COUPLING_JACOBIANS = ("auto", "wheel", "flexibility", "none")
 # the built-in trains of vehicle_fmu/trains.py (names are case-insensitive there)
 TRAINS = ("ice3",) + tuple(f"hslm-a{i}" for i in range(1, 11))
 TRACKS = ("none", "slab")
@@ -74,11 +74,13 @@ class RunSpec:
             "starts each macro step's iterations (0 = last value); 1 cut sweeps per step "
             "6.66 → 6.00 on the 8-car paper case, 2 gave no further gain (docs: coupling.md)")
     coupling_jacobian: str = key(
-        "wheel", values=COUPLING_JACOBIANS,
+        "auto", values=COUPLING_JACOBIANS,
         doc="IQN-ILS: model of the coupling Jacobian outside the quasi-Newton subspace: "
-            "`wheel` (a learned 4 × 4 secant block per wheel; 8-car paper case 5.8 → 3.05 "
-            "sweeps per step, crossing 67 → 40 s) or `none` (the identity: plain IQN-ILS) "
-            "(docs: coupling.md)")
+            "`wheel` (a learned 4 × 4 secant block per wheel), `flexibility` (wheelset Newton "
+            "from the bridge FMU's flexibility outputs: 8-car paper case 3.49 → 2.01 sweeps "
+            "per step), `none` (the identity: plain IQN-ILS); `auto` = `flexibility` for the "
+            "built-in 3D vehicle (ice3_3d), `wheel` otherwise, where it already converges in "
+            "2 sweeps (docs: coupling.md)")
 
 
 @dataclass(frozen=True)
