@@ -119,14 +119,32 @@ def _run_serial(fn, scn, points, todo, fn_kwargs, settle) -> int:
     return 0
 
 
+# glibc malloc settings of our local Dask workers (issue 23). Dask starts its workers with
+# MALLOC_TRIM_THRESHOLD_=65536 (to hand memory back to the OS); setting that option also
+# freezes glibc's mmap threshold at 128 KiB, so every temporary of 128 KiB or more (the
+# bridge's state copies are 361 KB) becomes a fresh mmap whose pages fault in again: a
+# 3-crossing study of paper_3_1 on one worker took 3.8 M page faults and 14.5 s of system
+# time. With these values: 0.15 M and 4.0 s, 119.5 → 107.2 user s, wall 128 → 106 s
+# (2026-12-25, docs/performance.md). A worker still returns memory above 128 MiB.
+WORKER_MALLOC = {"MALLOC_TRIM_THRESHOLD_": 128 * 2**20, "MALLOC_MMAP_THRESHOLD_": 32 * 2**20}
+
+
+def _local_cluster(n_workers: int):
+    """A LocalCluster of single-threaded worker processes with ``WORKER_MALLOC``."""
+    import dask
+    from distributed import LocalCluster
+    environ = {**dask.config.get("distributed.nanny.pre-spawn-environ", {}), **WORKER_MALLOC}
+    with dask.config.set({"distributed.nanny.pre-spawn-environ": environ}):
+        return LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
+                            dashboard_address=":0", silence_logs=40)
+
+
 def _run_dask(fn, scn, points, todo, fn_kwargs, settle, execution: Execution, desc: str) -> int:
     """Every point of ``todo`` on a Dask cluster; returns the number of workers."""
-    from distributed import Client, LocalCluster, as_completed   # heavy: only for Dask runs
+    from distributed import Client, as_completed   # heavy: only for Dask runs
     cluster = None
     if execution.scheduler is None:
-        w = execution.workers or os.cpu_count() or 1
-        cluster = LocalCluster(n_workers=w, threads_per_worker=1, processes=True,
-                               dashboard_address=":0", silence_logs=40)
+        cluster = _local_cluster(execution.workers or os.cpu_count() or 1)
     client = Client(execution.scheduler or cluster)
     try:
         n_workers = len(client.scheduler_info().get("workers", {}))
