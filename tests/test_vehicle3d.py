@@ -143,6 +143,39 @@ def test_static_wheel_loads_shared_by_geometry():
     assert err < 1e-6 and m.contact_loss_count == 0, err
 
 
+def test_static_solve_with_extrapolated_increments_is_the_plain_one():
+    """The static solve on a rough rail (mm: a few hundred 20 µm increments) starts each
+    increment's Newton from the extrapolation of the last two (issue 23): the same
+    equilibrium as one Newton solve per increment from the previous solution, with under half
+    the Newton iterations. Both stop at max |r| < 1e-7 P0 (8e-3 N), which leaves up to about
+    1e-9 m in the softest static direction (a wheelset's lateral gravitational stiffness,
+    order 1e7 N/m); measured 1.3e-11 m."""
+    rng = np.random.default_rng(11)
+    rail = np.zeros((4, 16))
+    rail[0] = rng.normal(0, 1.5e-3, 16)
+    rail[1] = rng.normal(0, 2e-3, 16) - 1e-3
+    calls = {}
+
+    def counting(m):
+        inner = m._contact_jacobians
+
+        def jac(*a):
+            calls[m] = calls.get(m, 0) + 1
+            return inner(*a)
+        m._contact_jacobians = jac
+        return m
+
+    fast, plain = counting(Ice3Train3D(2, speed=50.0)), counting(Ice3Train3D(2, speed=50.0))
+    q_fast = fast._static_solve(rail, fast.q_static)
+    n_inc = int(math.ceil(np.abs(rail[:2]).max() / 20e-6))
+    assert n_inc > 100
+    q = plain.q_static
+    for k in range(1, n_inc + 1):       # one increment per call: no extrapolation
+        q = plain._static_solve(rail * (k / n_inc), q)
+    assert np.abs(q_fast - q).max() < 1e-9
+    assert calls[fast] < 0.5 * calls[plain], (calls[fast], calls[plain])
+
+
 def body_closed_forms(p):
     """Body on its secondary suspension, bogies fixed, x held (Hz)."""
     m, Jx, Jy, Jz = p.m_c, p.J_cx, p.J_cy, p.J_cz

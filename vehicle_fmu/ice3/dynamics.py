@@ -263,9 +263,24 @@ class Ice3Train3D(LinearStability, VehicleModel):
             prev = np.zeros_like(rail)
         span = float(np.max(np.abs(rail[:2] - prev[:2]), initial=0.0))
         n_inc = max(1, int(math.ceil(span / 20e-6)))
+        q_last = None
         for inc in range(1, n_inc + 1):
             r_inc = prev + (rail - prev) * (inc / n_inc)
-            q = self._newton_static(r_inc, q, v)
+            # Newton starts from the linear extrapolation of the last two increments' solutions
+            # (the equilibrium is smooth in the rail within an increment), which mostly meets
+            # the tolerance as it is: 241 instead of 1 440 Newton iterations for the static
+            # start of a paper crossing on its random track, 0.38 instead of 2.1 CPU s (issue
+            # 23). The last increment takes at least one iteration, so that the solution is
+            # converged beyond the tolerance as before; from the last solution if that fails.
+            start = q if q_last is None else 2.0 * q - q_last
+            polish = q_last is not None and inc == n_inc
+            try:
+                q_new = self._newton_static(r_inc, start, v, polish)
+            except RuntimeError:
+                if q_last is None:
+                    raise
+                q_new = self._newton_static(r_inc, q, v)
+            q_last, q = q, q_new
         self._static_rail = rail.copy()
         self._static_q = q.copy()
         return q
@@ -277,11 +292,13 @@ class Ice3Train3D(LinearStability, VehicleModel):
         F[:, WS0:] += self._gen(res)
         return F - _bmv(self.K, q) - _bmv(self.C, v), res
 
-    def _newton_static(self, rail, q, v):
+    def _newton_static(self, rail, q, v, polish: bool = False):
+        """Newton on the static residual from q until max |r| < 1e-7 P0; ``polish``: at
+        least one iteration even if q already meets that."""
         q = q.copy()
         for it in range(200 if self._profile else 60):
             r, res = self._static_residual(q, v, rail)
-            if np.max(np.abs(r)) < 1e-7 * self.P0.max():
+            if np.max(np.abs(r)) < 1e-7 * self.P0.max() and not (polish and it == 0):
                 return q
             if np.all(res.N == 0):  # unloaded start: use the Hertz stiffness at P0
                 Jq = np.zeros((self.n_cars, 16, 16))
