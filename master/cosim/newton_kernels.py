@@ -5,7 +5,8 @@ learning) works on a few hundred numbers per macro step, in some twenty numpy ca
 the 8-car paper case their per-call overhead was about 0.23 ms per step (1.5 CPU s per
 crossing, 7 % of it). These loops do the same arithmetic in one call each. numba is a
 dependency of ttbi; ``cache=True`` keeps the machine code next to this file (or in numba's
-user cache), so a process compiles them once (about 2 s) and later processes load them.
+user cache, or ``$NUMBA_CACHE_DIR``), so the first use on a machine compiles them (7 CPU s
+measured, 2026-12-25) and later processes load them (0.7 s).
 
 Shapes: nw wheels (even: wheelsets are slots 2j, 2j + 1), rail state rows (y, z, vy, vz),
 force rows (Fy, Fz); ``flex`` (16, nw) rows ``bridge_fmu.interface.FLEX_ROWS`` (own wheel,
