@@ -176,6 +176,40 @@ def test_static_solve_with_extrapolated_increments_is_the_plain_one():
     assert calls[fast] < 0.5 * calls[plain], (calls[fast], calls[plain])
 
 
+def test_kernel_trial_on_a_rough_rail():
+    """The numba step's trial at ``prepare`` (vehicle_fmu/ice3/fast.py) steps around the rail
+    the model stands on: on a rough rail (mm) it once stepped around a straight one, met a
+    mm step at every wheel (23 MN of Hertz force, 200 contact iterations without
+    convergence) and, on an AVX-512 CPU, rejected the kernels for most random-track
+    crossings. Now the trial's forces stay physical and the kernels are taken."""
+    from vehicle_fmu.ice3 import fast
+    rng = np.random.default_rng(5)
+    m = Ice3Train3D(2, speed=55.0)
+    u = zero_inputs(m)
+    u[4] = rng.normal(0, 1.5e-3, m.n_wheels)          # irregularity: alignment, vertical
+    u[5] = rng.normal(0, 2e-3, m.n_wheels)
+    m.initialize(0.0, u)
+    m.prepare(1e-3)
+    fast_path = m._fast
+    m._fast = None
+    after = fast._trial(m, m.step)
+    m._fast = fast_path
+    layout = dict(m._state_layout())
+    assert layout["N"] == (m.n_wheels,)
+    P0 = m.P0.max()
+    N = after["N"] if "N" in after else None
+    if N is None:                                      # the state as one float buffer
+        off = 0
+        for name, shape in m._state_layout():
+            size = int(np.prod(shape))
+            if name == "N":
+                N = after["buffer"][off: off + size]
+            off += size
+    assert np.max(N) < 3 * P0, np.max(N)
+    if fast.enabled():
+        assert m.kernel == "numba", m.kernel
+
+
 def body_closed_forms(p):
     """Body on its secondary suspension, bogies fixed, x held (Hz)."""
     m, Jx, Jy, Jz = p.m_c, p.J_cx, p.J_cy, p.J_cz

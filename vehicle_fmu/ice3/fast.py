@@ -34,6 +34,12 @@ _CREEP = {"shen_hedrick_elkins": 0, "kalker_linear": 1}   # kernels.CREEP_SHE, C
 # few 1e-16 of the state's scale (0 on CPUs without AVX-512, where numpy also calls the C
 # library); a kernel that computes something else differs by far more than 1e-12.
 TRIAL_RTOL = 1e-12
+# The trial step runs its contact iteration to this change of the remainder (N) instead of
+# the model's ``tol`` (1 N): with 1 N an ulp of difference can move the iteration's last
+# test across the threshold, one path then stopping an iteration earlier. Seen on an
+# AVX-512 CPU on the paper's random track (2026-12-25): 5 of 6 NPEM points differed by up to
+# 1.1e-7 of the state's scale, and those crossings ran the numpy step (3× slower vehicle).
+TRIAL_TOL, TRIAL_MAX_ITER = 1e-8, 200
 
 
 def unsupported(model) -> str | None:
@@ -122,15 +128,27 @@ class FastStep:
 
 
 def _trial(model, step) -> tuple:
-    """The model's state and outputs after one step from its current state on a 0.1 mm
-    vertical rail dip under every wheel (then restored)."""
+    """The model's state and outputs after one step from its current state on its rail with a
+    0.1 mm vertical dip under every wheel, the contact iteration converged to ``TRIAL_TOL``
+    (then restored, ``tol`` and ``max_iter`` too)."""
     saved, its = model.get_state(), model.iterations
-    u = np.zeros((8, model.n_wheels))
-    u[1] = -1e-4
-    step(0.0, model._h, u)
-    after = model.get_state()
-    model.set_state(saved)
-    model.iterations = its
+    tol, max_iter = model.tol, model.max_iter
+    model.tol, model.max_iter = TRIAL_TOL, TRIAL_MAX_ITER
+    try:
+        u = np.zeros((8, model.n_wheels))
+        # around the rail the model stands on (its static solve's: an irregular track's), not
+        # around a straight one, where a rough track's wheels would meet a step of mm (23 MN
+        # of Hertz force, 200 iterations without convergence: seen on the random track)
+        base = getattr(model, "_static_rail", None)
+        if base is not None and base.shape == (4, model.n_wheels):
+            u[:4] = base
+        u[1] -= 1e-4
+        step(0.0, model._h, u)
+        after = model.get_state()
+    finally:
+        model.tol, model.max_iter = tol, max_iter
+        model.set_state(saved)
+        model.iterations = its
     return after
 
 
