@@ -198,19 +198,23 @@ def test_dask_two_workers_equals_serial(scn, tmp_path):
 
 
 def _worker_environ(names):
-    return {k: os.environ.get(k) for k in names}
+    import dask
+    return {**{k: os.environ.get(k) for k in names},
+            "profile": dask.config.get("distributed.worker.profile.enabled")}
 
 
 def test_local_workers_get_the_malloc_settings():
     """Our local Dask workers start with WORKER_MALLOC (not Dask's MALLOC_TRIM_THRESHOLD_ of
     64 KiB, which pins glibc's mmap threshold at 128 KiB: page faults on every large
-    temporary) and keep Dask's other pre-spawn settings."""
+    temporary), keep Dask's other pre-spawn settings, and run without Dask's statistical
+    profiler (WORKER_CONFIG)."""
     from distributed import Client
 
     from master.uq.executor import WORKER_MALLOC, _local_cluster
     with _local_cluster(1) as cluster, Client(cluster) as client:
         env = next(iter(client.run(_worker_environ, [*WORKER_MALLOC, "OMP_NUM_THREADS"]).values()))
-    assert env == {**{k: str(v) for k, v in WORKER_MALLOC.items()}, "OMP_NUM_THREADS": "1"}
+    assert env == {**{k: str(v) for k, v in WORKER_MALLOC.items()}, "OMP_NUM_THREADS": "1",
+                   "profile": False}
 
 
 def test_track_profile_from_shipped_field_is_make_profile(scn):

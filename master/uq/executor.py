@@ -129,12 +129,19 @@ def _run_serial(fn, scn, points, todo, fn_kwargs, settle) -> int:
 WORKER_MALLOC = {"MALLOC_TRIM_THRESHOLD_": 128 * 2**20, "MALLOC_MMAP_THRESHOLD_": 32 * 2**20}
 
 
+# Dask's statistical profiler samples each worker's task thread every 10 ms (for the
+# dashboard); on a crossing of paper_3_1 that cost 14 %: a 6-crossing study on one worker
+# 184.6 → 159.1 s wall, 27.4 → 23 s per crossing (2026-12-25).
+WORKER_CONFIG = {"distributed.worker.profile.enabled": False}
+
+
 def _local_cluster(n_workers: int):
-    """A LocalCluster of single-threaded worker processes with ``WORKER_MALLOC``."""
+    """A LocalCluster of single-threaded worker processes with ``WORKER_MALLOC`` and
+    ``WORKER_CONFIG``."""
     import dask
     from distributed import LocalCluster
     environ = {**dask.config.get("distributed.nanny.pre-spawn-environ", {}), **WORKER_MALLOC}
-    with dask.config.set({"distributed.nanny.pre-spawn-environ": environ}):
+    with dask.config.set({"distributed.nanny.pre-spawn-environ": environ, **WORKER_CONFIG}):
         return LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
                             dashboard_address=":0", silence_logs=40)
 
