@@ -219,7 +219,7 @@ class RailFlexibility:
             if out is not None:
                 return out
         model = self.model
-        model._ensure_located(np.asarray(x, dtype=float))
+        model._ensure_located(x)
         m = self.m
         idx = model._idx2[:m]
         W = model._W2[:m]
@@ -252,12 +252,8 @@ class RailFlexibility:
         ns = x.size
         if ns % 2 or not np.array_equal(x[0::2], x[1::2]):
             return None
-        le, n_el = model.element_length, model.n_rail_el
-        g = (x - model.x0) / le                                     # as the model's _locate
-        e = np.floor(g)
-        on = (e >= 0) & (e < n_el)
-        xi = np.clip(np.where(np.isfinite(g), g - e, 0.0), 0.0, 1.0)
-        col = np.where(on, e, n_el).astype(np.intp) + model._rail_of_slot
+        le = model.element_length
+        col, xi, _ = model.wheel_columns(x)                         # as the model locates
         V = np.stack([np.ones(ns), xi, xi * xi, xi * xi * xi], axis=1)            # (ns, 4)
         D = np.stack([np.zeros(ns), np.ones(ns), 2.0 * xi, 3.0 * xi * xi], axis=1) / le
         QV = (self._Q[col] @ V[:, :, None]).reshape(ns, 8, 4)       # Q V, (s, i, j) = 8 forms

@@ -67,7 +67,7 @@ def run(scn: Scenario, xi=None, *, field=None, pool: InstancePool | None = None,
     for key in ("iterations", "rollbacks", "max_sweeps"):
         if hasattr(alg, key):
             ds.attrs[f"coupling_{key}"] = int(getattr(alg, key))
-    if hasattr(alg, "jacobian"):   # the model "auto" chose (a 'flexibility' without the
-        ds.attrs["coupling_jacobian"] = alg.jacobian   # bridge's outputs runs as 'wheel')
+    if hasattr(alg, "jacobian"):   # the model "auto" resolved to ('flexibility' without the
+        ds.attrs["coupling_jacobian"] = alg.jacobian   # bridge's outputs falls back, logged)
     ds = assess(scn, health, ds)[0]   # ds.attrs["status"]: ok, suspect: ..., failed: ...
     return Result(ds, error is None, error, wall)

@@ -168,24 +168,30 @@ class SlabTrackBridge(WheelStateMixin):
         return np.sqrt(np.clip(lam[o], 0.0, None)) / (2 * np.pi), phi[:, o]
 
     # ------------------------------------------------------------ wheel mapping
-    def _locate(self, x: np.ndarray) -> None:
-        """Rail element and Hermite weights of each wheel; off-track wheels → dummy index
-        (no load, zero response). Elements are half-open [start, end)."""
-        g = self._g
-        np.subtract(x, self.x0, out=g)
+    def wheel_columns(self, x, g=None, xi=None):
+        """Per slot (x (n_slots,) m): the column of ``_elem_dofs`` of its rail element (the
+        rail's dummy column off the modelled track), ξ ∈ [0, 1] in that element, and whether
+        it is on the track. Elements are half-open [start, end). ``g``, ``xi``: optional work
+        arrays (n_slots,) to fill."""
+        g = np.subtract(x, self.x0, out=g)
         g *= 1.0 / self.element_length
         e = np.floor(g)
         n_el = self.n_rail_el
-        self._on_track = (e >= 0) & (e < n_el)
+        on = (e >= 0) & (e < n_el)
         np.fmax(e, -1.0, out=e)
         np.fmin(e, float(n_el), out=e)
         e[e < 0] = n_el                                   # both sides → the dummy column
-        xi = self._V[1]
-        np.subtract(g, np.floor(g), out=xi)
+        xi = np.subtract(g, np.floor(g), out=xi)
         xi[~np.isfinite(xi)] = 0.0
         np.fmax(xi, 0.0, out=xi)
         np.fmin(xi, 1.0, out=xi)
-        self._idx2 = self._elem_dofs.take(e.astype(np.intp) + self._rail_of_slot, axis=1)
+        return e.astype(np.intp) + self._rail_of_slot, xi, on
+
+    def _locate(self, x: np.ndarray) -> None:
+        """Rail element and Hermite weights of each wheel; off-track wheels → dummy index
+        (no load, zero response)."""
+        col, _, self._on_track = self.wheel_columns(x, self._g, self._V[1])
+        self._idx2 = self._elem_dofs.take(col, axis=1)
         V = self._V
         np.multiply(V[1], V[1], out=V[2])
         np.multiply(V[2], V[1], out=V[3])

@@ -36,7 +36,9 @@ def bridge_response(flex, dF):
 
 @njit(cache=True)
 def _invert(A):
-    """Inverse of a small non-singular matrix by Gauss–Jordan with partial pivoting."""
+    """Inverse of a small non-singular matrix by Gauss–Jordan with partial pivoting (for the
+    8 × 8 wheelset blocks numba's np.linalg.inv took 26 µs per 16 matrices against 15 µs for
+    the whole ``wheelset_inverse`` with this, and 5.5 s more to compile; 2026-12-25)."""
     n = A.shape[0]
     M = A.copy()
     inv = np.eye(n)
